@@ -1,0 +1,25 @@
+"""The `floorpilot` command: a thin layer over the library."""
+
+from __future__ import annotations
+
+import typer
+
+from floorpilot.cli import camera_cmd, config_cmd
+
+app = typer.Typer(
+    name="floorpilot",
+    help="Follow printed coloured circles on the floor with one camera.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.add_typer(config_cmd.app, name="config")
+app.add_typer(camera_cmd.app, name="camera")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+__all__ = ["app", "main"]

@@ -1,0 +1,247 @@
+"""What the camera sees of the floor, and where to put patterns (the paper's section IV-C).
+
+Everything is computed through `CameraModel`, so it holds for the pinhole and the paper model
+alike, with or without calibrated distortion.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import Config, PatternsConfig
+from floorpilot.geometry.camera import CameraModel
+
+__all__ = [
+    "CameraInfo",
+    "CircleImage",
+    "LegRange",
+    "ModelErrorRow",
+    "camera_info",
+    "circle_image",
+    "floor_footprint_m",
+    "paper_model_error",
+    "paper_model_error_markdown",
+    "recommended_legs",
+    "view_width_m",
+]
+
+_BORDER_SAMPLES = 256
+
+
+def floor_footprint_m(camera: CameraModel) -> NDArray[np.float64]:
+    """The image border back-projected to the floor: a closed polygon (N, 2), robot frame."""
+    w, h = camera.width_px - 0.5, camera.height_px - 0.5
+    t = np.linspace(0.0, 1.0, _BORDER_SAMPLES, endpoint=False)
+    top = np.column_stack([-0.5 + t * (w + 0.5), np.full_like(t, -0.5)])
+    right = np.column_stack([np.full_like(t, w), -0.5 + t * (h + 0.5)])
+    bottom = np.column_stack([w - t * (w + 0.5), np.full_like(t, h)])
+    left = np.column_stack([np.full_like(t, -0.5), h - t * (h + 0.5)])
+    ground = camera.pixel_to_ground(np.vstack([top, right, bottom, left]))
+    if not np.all(np.isfinite(ground.xy_m)):
+        raise ValueError("floor_footprint_m: part of the image border does not meet the floor")
+    return ground.xy_m
+
+
+def view_width_m(footprint_m: NDArray[np.float64], forward_m: float) -> float:
+    """Width of the visible floor across the line x = `forward_m` (0 where it is not seen)."""
+    xs, ys = footprint_m[:, 0], footprint_m[:, 1]
+    x2, y2 = np.roll(xs, -1), np.roll(ys, -1)
+    crosses = (xs - forward_m) * (x2 - forward_m) <= 0
+    crosses &= xs != x2
+    if not np.any(crosses):
+        return 0.0
+    f = (forward_m - xs[crosses]) / (x2[crosses] - xs[crosses])
+    y_at = ys[crosses] + f * (y2[crosses] - ys[crosses])
+    return float(y_at.max() - y_at.min())
+
+
+@dataclass(frozen=True)
+class CircleImage:
+    """How a floor circle appears: extent and area in pixels."""
+
+    forward_m: float
+    diameter_m: float
+    width_px: float
+    height_px: float
+    area_px: float
+    fully_in_view: bool
+
+
+def circle_image(
+    camera: CameraModel, forward_m: float, diameter_m: float, lateral_m: float = 0.0
+) -> CircleImage:
+    """Image of a circle of `diameter_m` centred at (forward_m, lateral_m) on the floor."""
+    t = np.linspace(0.0, math.tau, 180, endpoint=False)
+    r = diameter_m / 2
+    rim = np.column_stack([forward_m + r * np.cos(t), lateral_m + r * np.sin(t)])
+    px = camera.ground_to_pixel(rim)
+    uv = px.uv_px
+    if not np.all(np.isfinite(uv)):
+        return CircleImage(forward_m, diameter_m, 0.0, 0.0, 0.0, False)
+    u, v = uv[:, 0], uv[:, 1]
+    area = 0.5 * abs(float(np.dot(u, np.roll(v, -1)) - np.dot(v, np.roll(u, -1))))
+    return CircleImage(
+        forward_m=forward_m,
+        diameter_m=diameter_m,
+        width_px=float(u.max() - u.min()),
+        height_px=float(v.max() - v.min()),
+        area_px=area,
+        fully_in_view=bool(np.all(px.valid)),
+    )
+
+
+@dataclass(frozen=True)
+class LegRange:
+    """Allowed distance between consecutive pattern reference circles along a route, m."""
+
+    min_m: float
+    max_m: float
+    recommended_m: float
+
+    @property
+    def feasible(self) -> bool:
+        return self.min_m <= self.max_m
+
+
+def recommended_legs(
+    near_m: float,
+    far_visible_m: float,
+    far_detectable_m: float,
+    patterns: PatternsConfig,
+    *,
+    margin: float = 0.1,
+) -> LegRange:
+    """Leg lengths for which the next pattern is seen whole, in both travel directions.
+
+    The robot stands on a pattern's reference circle facing along the route. Outbound the
+    next path pattern shows its small circle first (at leg − spacing) and its large circle at
+    leg; inbound the large circle comes first (at leg) and the small one at leg + spacing.
+    Near rims must clear the bottom of the view, far rims the top, and the small circle must
+    stay above the detector's minimum size T. `margin` shrinks the range on both sides.
+    """
+    s, r_l, r_s = patterns.spacing_m, patterns.large_diameter_m / 2, patterns.small_diameter_m / 2
+    lo = near_m + max(s + r_s, r_l)
+    hi = min(far_visible_m - (s + r_s), far_detectable_m - s)
+    span = hi - lo
+    lo_m, hi_m = lo + margin * span / 2, hi - margin * span / 2
+    return LegRange(min_m=lo_m, max_m=hi_m, recommended_m=lo_m + 0.4 * (hi_m - lo_m))
+
+
+@dataclass(frozen=True)
+class CameraInfo:
+    """The placement helper's figures for one camera and pattern geometry."""
+
+    near_m: float  # nearest visible floor on the centre line
+    far_m: float  # farthest visible floor on the centre line
+    widths_m: tuple[tuple[float, float], ...]  # (forward distance, visible width)
+    circles: tuple[tuple[CircleImage, CircleImage], ...]  # (small, large) per distance
+    far_detectable_m: float  # farthest centre-line distance where a small circle covers T px
+    min_area_px: int  # the detector's T
+    legs: LegRange
+
+
+def _far_detectable_m(
+    camera: CameraModel, near_m: float, far_m: float, diameter_m: float, min_area_px: int
+) -> float:
+    def big_enough(x: float) -> bool:
+        img = circle_image(camera, x, diameter_m)
+        return img.fully_in_view and img.area_px >= min_area_px
+
+    lo, hi = near_m + diameter_m, far_m - diameter_m / 2
+    if not big_enough(lo):
+        return float("nan")
+    if big_enough(hi):
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if big_enough(mid) else (lo, mid)
+    return lo
+
+
+def camera_info(config: Config, *, distances_m: tuple[float, ...] | None = None) -> CameraInfo:
+    """Work through section IV-C for the configured camera (at pan 0) and patterns."""
+    camera = CameraModel.from_config(config.camera).with_pan(0.0)
+    centre_u = camera.cx_px
+    ends = camera.pixel_to_ground(
+        np.array([[centre_u, camera.height_px - 0.5], [centre_u, -0.5]])
+    ).xy_m
+    near_m, far_m = float(ends[0, 0]), float(ends[1, 0])
+    footprint = floor_footprint_m(camera)
+    if distances_m is None:
+        step = 0.25 if far_m < 4 else 0.5
+        distances_m = tuple(
+            float(d) for d in np.arange(math.ceil(near_m / step) * step, far_m, step)
+        )
+    p = config.patterns
+    t_px = config.detector.t_min_area_px
+    far_t = _far_detectable_m(camera, near_m, far_m, p.small_diameter_m, t_px)
+    legs = recommended_legs(near_m, far_m, far_t if math.isfinite(far_t) else near_m, p)
+    return CameraInfo(
+        near_m=near_m,
+        far_m=far_m,
+        widths_m=tuple((d, view_width_m(footprint, d)) for d in distances_m),
+        circles=tuple(
+            (
+                circle_image(camera, d, p.small_diameter_m),
+                circle_image(camera, d, p.large_diameter_m),
+            )
+            for d in distances_m
+        ),
+        far_detectable_m=far_t,
+        min_area_px=t_px,
+        legs=legs,
+    )
+
+
+@dataclass(frozen=True)
+class ModelErrorRow:
+    """Error of the paper model against the pinhole model at one bearing, cm per range."""
+
+    bearing_deg: float
+    errors_cm: tuple[float | None, ...]  # None where the point is out of view
+
+
+def paper_model_error(
+    config: Config,
+    ranges_m: tuple[float, ...] = (1.0, 2.0),
+    bearings_deg: tuple[float, ...] = (0.0, 5.0, 10.0, 15.0, 20.0),
+) -> tuple[ModelErrorRow, ...]:
+    """Floor error of equations (6)–(12) where the pinhole model is the truth.
+
+    A floor point at ground range R and bearing b (CCW +) is imaged by the pinhole camera;
+    that pixel is back-projected by the paper's equations; the distance between the two floor
+    points is the error.
+    """
+    pin = CameraModel.from_config(config.camera.model_copy(update={"model": "pinhole"}))
+    paper = CameraModel.from_config(config.camera.model_copy(update={"model": "paper"}))
+    rows = []
+    for b in bearings_deg:
+        b_rad = math.radians(b)
+        pts = np.array([[r * math.cos(b_rad), r * math.sin(b_rad)] for r in ranges_m])
+        px = pin.ground_to_pixel(pts)
+        back = paper.pixel_to_ground(px.uv_px)
+        errs: list[float | None] = []
+        for i in range(len(ranges_m)):
+            if not px.valid[i] or not back.valid[i]:
+                errs.append(None)
+            else:
+                errs.append(100 * float(np.hypot(*(back.xy_m[i] - pts[i]))))
+        rows.append(ModelErrorRow(bearing_deg=b, errors_cm=tuple(errs)))
+    return tuple(rows)
+
+
+def paper_model_error_markdown(rows: tuple[ModelErrorRow, ...], ranges_m: tuple[float, ...]) -> str:
+    """The error table as a Markdown table (used by docs/camera-models.md)."""
+    head = "| bearing | " + " | ".join(f"error at {r:g} m (cm)" for r in ranges_m) + " |"
+    rule = "|---:|" + "---:|" * len(ranges_m)
+    body = [
+        f"| {row.bearing_deg:g}° | "
+        + " | ".join("out of view" if e is None else f"{e:.2f}" for e in row.errors_cm)
+        + " |"
+        for row in rows
+    ]
+    return "\n".join([head, rule, *body]) + "\n"

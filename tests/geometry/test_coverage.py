@@ -1,0 +1,70 @@
+"""The placement helper: visible band, circle sizes, spacing; the paper-model error table."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from floorpilot.config import load_config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.geometry.coverage import (
+    camera_info,
+    circle_image,
+    floor_footprint_m,
+    paper_model_error,
+    view_width_m,
+)
+
+
+def test_band_of_the_papers_robot():
+    info = camera_info(load_config())
+    h, tilt, alpha = 0.37, math.radians(20), math.radians(17.25)
+    assert info.near_m == pytest.approx(h / math.tan(tilt + alpha), rel=1e-9)
+    assert info.far_m == pytest.approx(h / math.tan(tilt - alpha), rel=1e-9)
+
+
+def test_view_width_grows_linearly_for_a_pinhole_at_pan_zero():
+    cam = CameraModel.from_config(load_config().camera)
+    fp = floor_footprint_m(cam)
+    w1, w2, w3 = (view_width_m(fp, d) for d in (1.0, 2.0, 3.0))
+    assert w2 - w1 == pytest.approx(w3 - w2, rel=1e-3)
+    assert view_width_m(fp, 0.1) == 0.0  # under the robot: nothing seen
+
+
+def test_circle_image_shrinks_with_distance_and_is_flattened():
+    cam = CameraModel.from_config(load_config().camera)
+    near, far = circle_image(cam, 1.0, 0.1), circle_image(cam, 2.0, 0.1)
+    assert near.area_px > far.area_px > 0
+    assert near.width_px > near.height_px  # seen from the side: flattened ellipse
+
+
+def test_far_detectable_and_legs_are_consistent():
+    cfg = load_config()
+    info = camera_info(cfg)
+    cam = CameraModel.from_config(cfg.camera)
+    at_limit = circle_image(cam, info.far_detectable_m, cfg.patterns.small_diameter_m)
+    assert at_limit.area_px == pytest.approx(cfg.detector.t_min_area_px, rel=0.01)
+    legs = info.legs
+    assert legs.feasible
+    assert info.near_m < legs.min_m < legs.recommended_m < legs.max_m < info.far_detectable_m
+
+
+def test_higher_tilt_shortens_the_view_and_the_legs():
+    low, high = (
+        camera_info(load_config()),
+        camera_info(load_config(overrides={"camera.tilt_deg": 40})),
+    )
+    assert high.far_m < low.far_m
+    assert high.legs.max_m < low.legs.max_m
+
+
+def test_paper_error_table_zero_at_centre_and_grows():
+    rows = paper_model_error(load_config(), (1.0, 2.0), (0.0, 10.0))
+    assert all(e is not None and e >= 0 for row in rows for e in row.errors_cm)
+    at_2m = rows[0].errors_cm[1]
+    assert at_2m is not None
+    assert at_2m > 1.0  # cm at 2 m
+    # out of view is reported as such
+    far_side = paper_model_error(load_config(), (1.0,), (80.0,))
+    assert far_side[0].errors_cm == (None,)
