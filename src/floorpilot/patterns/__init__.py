@@ -9,6 +9,7 @@ from floorpilot.patterns.layout import (
     layout_pattern,
     pattern_extent_m,
 )
+from floorpilot.patterns.placement import place_route, tangent_headings_rad
 
 __all__ = [
     "Circle",
@@ -18,4 +19,6 @@ __all__ = [
     "PatternPose",
     "layout_pattern",
     "pattern_extent_m",
+    "place_route",
+    "tangent_headings_rad",
 ]
