@@ -45,23 +45,19 @@ def info(config: ConfigOpt = None, sets: SetOpt = None) -> None:
         f"[bold]{result.far_m:.3f} m[/] ahead of the pan axis"
     )
     p = cfg.patterns
-    table = Table(title="Floor band and circle sizes (centre line)")
-    for col in (
-        "distance m",
-        "view width m",
-        f"small Ø{p.small_diameter_m * 100:.0f} cm w×h px",
-        "small area px",
-        f"large Ø{p.large_diameter_m * 100:.0f} cm w×h px",
-        "large area px",
-    ):
-        table.add_column(col, justify="right")
+    table = Table(
+        title=f"Circle sizes on the centre line (small Ø"
+        f"{p.small_diameter_m * 100:.0f} cm, large Ø{p.large_diameter_m * 100:.0f} cm)"
+    )
+    for col in ("range m", "width m", "small w×h px", "small px", "large w×h px", "large px"):
+        table.add_column(col, justify="right", no_wrap=True)
     for (d, width), (small, large) in zip(result.widths_m, result.circles, strict=True):
         table.add_row(
             f"{d:.2f}",
             f"{width:.2f}",
-            f"{small.width_px:.1f}×{small.height_px:.1f}",
+            f"{small.width_px:.0f}×{small.height_px:.1f}",
             f"{small.area_px:.0f}",
-            f"{large.width_px:.1f}×{large.height_px:.1f}",
+            f"{large.width_px:.0f}×{large.height_px:.1f}",
             f"{large.area_px:.0f}",
         )
     console.print(table)
