@@ -279,9 +279,15 @@ class SimulatorConfig(_Model):
     site_size_m: tuple[Positive, Positive] = Field(
         (12.0, 12.0), description="floor size (x, y), m; the paper's lab is 12 × 12"
     )
-    floor: Literal["clean", "harsh"] = Field("clean", description="floor kind")
+    floor: Literal["clean", "harsh", "wood", "carpet", "tiles", "checker"] = Field(
+        "clean", description="floor kind; harsh picks wood, carpet, tiles or checker by seed"
+    )
     lux: float = Field(1450.0, gt=0, le=200000, description="light level, lux")
+    routes: int = Field(1, ge=1, le=8, description="number of routes, one colour each")
     n_path_patterns: int = Field(10, ge=0, description="path patterns per route")
+    clutter_per_m2: float = Field(
+        0.15, ge=0, le=5, description="distractors per square metre on harsh floors"
+    )
     max_turn_deg: float = Field(
         60.0, ge=0, le=150, description="largest turn between route legs, degrees"
     )
