@@ -1,0 +1,203 @@
+"""Light and a cheap camera's photometry: lux classes, auto-exposure, noise, colour faults.
+
+The scene arrives as linear albedo (0–1) times irradiance; the camera turns it into an sRGB
+frame the way a webcam does:
+
+* electrons e = albedo · E_lux · irradiance · vignetting · k_e · t / t_max, where the
+  auto-exposure picks the exposure time t ≤ t_max and an analogue gain g ≤ g_max that bring
+  the metered mean to mid grey; in dim light t and then g saturate and the frame darkens;
+* shot noise √e and read noise r (electrons), amplified by g: lower light → more noise;
+* at high gain the camera's chroma suppression desaturates, and low-frequency chroma blotches
+  appear (colour noise);
+* a per-frame flicker of the mains-lit illuminance, a per-site white-balance cast, and
+  gamma encoding (γ = 2) to 8 bits.
+
+Random numbers come from a noise bank made once from a seeded Generator; each frame takes a
+random window of it, so a seed reproduces every frame bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "LIGHT_CLASSES",
+    "CameraPhotometry",
+    "Exposure",
+    "LightClass",
+    "PhotometricSensor",
+    "lux_for_class",
+]
+
+F32 = NDArray[Any]  # float32 images; OpenCV's stubs type its results loosely
+
+
+class LightClass(StrEnum):
+    """The paper's light classes (section VI-D)."""
+
+    FULL = "full"
+    BRIGHT = "bright"
+    MEDIUM = "medium"
+    DIM = "dim"
+    DARK = "dark"
+
+
+LIGHT_CLASSES: dict[LightClass, tuple[float, float]] = {
+    LightClass.FULL: (1300.0, 1600.0),
+    LightClass.BRIGHT: (1060.0, 1250.0),
+    LightClass.MEDIUM: (423.0, 923.0),
+    LightClass.DIM: (40.0, 50.0),
+    LightClass.DARK: (4.0, 10.0),
+}
+
+
+def lux_for_class(light: LightClass, rng: np.random.Generator) -> float:
+    """A light level drawn uniformly inside the class's lux range."""
+    lo, hi = LIGHT_CLASSES[light]
+    return float(rng.uniform(lo, hi))
+
+
+@dataclass(frozen=True)
+class CameraPhotometry:
+    """Sensor and image-processing parameters of a cheap webcam (DCS-930L class)."""
+
+    electrons_per_lux: float = 20.0  # e⁻ from albedo 1 at 1 lux and the longest exposure
+    full_well_e: float = 6000.0  # e⁻ that map to white at gain 1
+    read_noise_e: float = 4.0
+    max_gain: float = 8.0  # analogue gain limit (18 dB)
+    target_mean: float = 0.18  # auto-exposure target, linear
+    vignetting: float = 0.35  # relative fall-off at the image corners
+    flicker: float = 0.04  # relative amplitude of illuminance flicker
+    white_balance_error: float = 0.05  # 1-σ per-channel cast of the white balance
+    chroma_suppression: float = 0.6  # saturation lost at full gain
+    chroma_noise: float = 0.5  # low-frequency colour noise at full gain, relative to shot
+
+
+@dataclass(frozen=True)
+class Exposure:
+    """What the auto-exposure chose for one frame."""
+
+    lux: float  # illuminance after flicker
+    exposure: float  # t / t_max, in (0, 1]
+    gain: float  # analogue gain, ≥ 1
+
+
+class PhotometricSensor:
+    """Turns a frame of scene albedo and irradiance into a noisy sRGB frame.
+
+    With γ = 2 encoding the clean output is c·√e = c·(albedo_sRGB/255)·√(gain map), so the
+    frame is computed in the encoded domain: one multiply by a smooth per-pixel gain (built
+    at low resolution), then noise whose standard deviation is a function of the clean value
+    (shot noise is variance-stabilised by the square root: σ_out = (c/2)·√(1 + r²/e)),
+    looked up per pixel. State: the noise banks and the vignetting map.
+    """
+
+    _LOW = 4  # gain maps are built at 1/4 resolution: they are smooth
+
+    def __init__(
+        self, width_px: int, height_px: int, params: CameraPhotometry, rng: np.random.Generator
+    ) -> None:
+        self.params = params
+        self.width_px, self.height_px = width_px, height_px
+        self._pad = 48
+        shape = (2, height_px + self._pad, width_px + self._pad, 3)
+        self._bank = rng.standard_normal(shape, dtype=np.float32)
+        small = (height_px // 16 + 4, width_px // 16 + 4, 3)
+        self._chroma_bank = rng.standard_normal((8, *small), dtype=np.float32)
+        self._chroma_bank -= self._chroma_bank.mean(axis=3, keepdims=True)  # colour only
+        cast = 1 + params.white_balance_error * rng.standard_normal(3)
+        self.white_balance = (cast / cast.mean()).astype(np.float32)  # BGR gains, mean 1
+        lw, lh = width_px // self._LOW, height_px // self._LOW
+        yy, xx = np.mgrid[0:lh, 0:lw].astype(np.float32)
+        r2 = ((xx - (lw - 1) / 2) ** 2 + (yy - (lh - 1) / 2) ** 2) / (
+            ((lw - 1) / 2) ** 2 + ((lh - 1) / 2) ** 2
+        )
+        self.vignette_low = (1 - params.vignetting * r2).astype(np.float32)
+
+    @property
+    def low_size(self) -> tuple[int, int]:
+        """(width, height) of the low-resolution irradiance the sensor expects."""
+        return (self.width_px // self._LOW, self.height_px // self._LOW)
+
+    @property
+    def nbytes(self) -> int:
+        return int(self._bank.nbytes + self._chroma_bank.nbytes + self.vignette_low.nbytes)
+
+    def expose(self, scene_mean: float, lux: float, rng: np.random.Generator) -> Exposure:
+        """Auto-exposure for a scene whose mean albedo·irradiance is `scene_mean`."""
+        p = self.params
+        flickered = lux * (1 + p.flicker * math.sin(rng.uniform(0, math.tau)))
+        e_mean_max = max(scene_mean * flickered * p.electrons_per_lux, 1e-9)
+        needed = p.target_mean * p.full_well_e / e_mean_max  # = gain · (t / t_max)
+        exposure = min(1.0, needed)
+        gain = min(p.max_gain, max(1.0, needed / exposure))
+        return Exposure(lux=flickered, exposure=exposure, gain=gain)
+
+    def encode_scale(self, exposure: Exposure) -> float:
+        """c: output DN per √electron."""
+        return 255.0 * math.sqrt(exposure.gain / self.params.full_well_e)
+
+    def capture(
+        self,
+        sqrt_albedo: F32,
+        irradiance_low: F32,
+        exposure: Exposure,
+        rng: np.random.Generator,
+        *,
+        blur: tuple[float, int] = (0.0, 0),
+    ) -> NDArray[Any]:
+        """`sqrt_albedo`: (H, W, 3) float32 255·√(linear albedo) (the sRGB DN), glare included;
+        `irradiance_low`: (H/4, W/4) float32 relative illuminance; `blur`: (defocus σ px,
+        motion streak px). Returns the sRGB uint8 frame."""
+        p = self.params
+        c = self.encode_scale(exposure)
+        e_per_albedo = exposure.lux * p.electrons_per_lux * exposure.exposure
+        g_low = cv2.multiply(self.vignette_low, irradiance_low, scale=e_per_albedo)
+        root = cv2.sqrt(g_low)
+        gain_low = cv2.merge(
+            [root * np.float32(c * math.sqrt(w) / 255.0) for w in self.white_balance]
+        )
+        gain = cv2.resize(gain_low, (self.width_px, self.height_px), interpolation=cv2.INTER_LINEAR)
+        out = cv2.multiply(sqrt_albedo, gain)
+        defocus, streak = blur
+        if defocus > 0:
+            out = cv2.GaussianBlur(out, (0, 0), defocus)
+        if streak >= 2:
+            out = cv2.blur(out, (streak, 1))
+        strength = (exposure.gain - 1) / max(p.max_gain - 1, 1e-9)
+        if strength > 0:
+            out = self._chroma_faults(out, c, strength, rng)
+        clean = cv2.convertScaleAbs(out)
+        sigma = cv2.LUT(clean, self._sigma_table(c))
+        k = int(rng.integers(2))
+        dy, dx = (int(v) for v in rng.integers(0, self._pad, size=2))
+        z = self._bank[k, dy : dy + self.height_px, dx : dx + self.width_px]
+        cv2.accumulateProduct(z, sigma, out)
+        return cv2.convertScaleAbs(cv2.max(out, 0.0))
+
+    def _sigma_table(self, c: float) -> F32:
+        """σ of the encoded output for each clean output value (shot + read noise)."""
+        v = np.arange(256, dtype=np.float64)
+        electrons = np.maximum((v / c) ** 2, 0.25)
+        sigma = 0.5 * c * np.sqrt(1 + self.params.read_noise_e**2 / electrons)
+        return sigma.astype(np.float32)
+
+    def _chroma_faults(self, out: F32, c: float, strength: float, rng: np.random.Generator) -> F32:
+        """High gain: chroma suppression (desaturation) and low-frequency colour blotches."""
+        p = self.params
+        keep = 1 - p.chroma_suppression * strength
+        luma = np.array([0.114, 0.587, 0.299], np.float32)  # BGR
+        mix = (keep * np.eye(3) + (1 - keep) * np.ones((3, 1)) * luma).astype(np.float32)
+        out = cv2.transform(out, mix)
+        blot = self._chroma_bank[int(rng.integers(len(self._chroma_bank)))]
+        oy, ox = (int(v) for v in rng.integers(0, 4, size=2))
+        small = blot[oy : oy + self.height_px // 16, ox : ox + self.width_px // 16]
+        big = cv2.resize(small, (self.width_px, self.height_px), interpolation=cv2.INTER_LINEAR)
+        return cv2.scaleAdd(big, 0.5 * c * p.chroma_noise * strength * 4.0, out)

@@ -1,0 +1,399 @@
+"""The camera image of a site for a robot pose and camera pan, with ground truth.
+
+Geometry goes through the same `CameraModel` as the vision code, so pixels are exact:
+
+* the floor texture is sampled through the image→floor homography from a mip pyramid, one
+  band of rows per level, so far floor does not shimmer;
+* printed sheets, pattern circles and clutter are polygons on the floor, projected with
+  `CameraModel.ground_to_pixel` and filled with area coverage (supersampled per object), so
+  circles are anti-aliased at every range;
+* a low-resolution light map adds large-scale irradiance variation, soft shadows and sun
+  patches with specular glare; `optics.PhotometricSensor` then exposes, adds noise and colour
+  faults; lens distortion, defocus, motion blur and JPEG are optional.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.sim.floors import FloorTexture, make_floor_texture
+from floorpilot.sim.optics import CameraPhotometry, Exposure, PhotometricSensor
+from floorpilot.sim.scene import SceneObject, build_scene
+from floorpilot.sim.site import Pose, Site
+from floorpilot.sim.truth import FrameTruth, frame_truth
+
+__all__ = ["RenderOptions", "RenderedFrame", "Renderer"]
+
+F64 = NDArray[np.float64]
+U8 = NDArray[Any]  # uint8 images; OpenCV's stubs type its results loosely
+F32 = NDArray[Any]  # float32 images
+
+_NEAR_M = 0.02  # near clipping distance in front of the lens
+
+
+@dataclass(frozen=True)
+class RenderOptions:
+    """What the renderer simulates beyond geometry."""
+
+    texel_m: float = 0.002  # floor texture resolution
+    period_m: float = 4.0  # floor texture repeat
+    light_texel_m: float = 0.02  # light map resolution
+    sun_patches: int = 0  # window-light patches with specular glare
+    shadows: int = 0  # soft shadows on the floor
+    sheets: bool = True  # draw the paper sheets the patterns are printed on
+    defocus_px: float = 0.0  # Gaussian σ of defocus blur (applied in the encoded domain)
+    motion_blur_px: float = 0.0  # length of a horizontal motion-blur streak
+    jpeg_quality: int | None = None  # e.g. 70 for an IP camera; None: no compression
+    photometry: CameraPhotometry = field(default_factory=CameraPhotometry)
+
+
+@dataclass(frozen=True)
+class RenderedFrame:
+    """One rendered frame: the BGR image, what the camera did, and the ground truth."""
+
+    image: U8
+    exposure: Exposure
+    truth: FrameTruth
+
+
+class Renderer:
+    """Renders one site through one camera. State: textures, light map, scene, sensor."""
+
+    def __init__(
+        self,
+        site: Site,
+        camera: CameraModel,
+        *,
+        options: RenderOptions | None = None,
+    ) -> None:
+        self.site = site
+        self.options = options or RenderOptions()
+        self.camera = camera
+        texture_seq, scene_seq, sensor_seq = np.random.SeedSequence(site.seed).spawn(3)
+        o = self.options
+        self.texture: FloorTexture = make_floor_texture(
+            site.floor,
+            int(texture_seq.generate_state(1)[0]),
+            period_m=o.period_m,
+            texel_m=o.texel_m,
+        )
+        rng = np.random.default_rng(scene_seq)
+        self.light_map = _light_map(site, rng, o)
+        self.scene: tuple[SceneObject, ...] = build_scene(site, rng, sheets=o.sheets)
+        self._vertices = (
+            np.vstack([obj.polygon_m for obj in self.scene]) if self.scene else (np.zeros((0, 2)))
+        )
+        self._splits = np.cumsum([len(obj.polygon_m) for obj in self.scene])[:-1]
+        self.sensor = PhotometricSensor(
+            camera.width_px, camera.height_px, o.photometry, np.random.default_rng(sensor_seq)
+        )
+        self._undistorted = replace(camera, distortion=(0.0,) * 5)
+        self._distort_maps = (
+            _distortion_maps(camera, self.sensor.low_size) if camera.has_distortion else None
+        )
+        self._has_glare = bool(np.any(self.light_map[..., 1] > 0))
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the renderer's textures and maps."""
+        return self.texture.nbytes + self.light_map.nbytes + self.sensor.nbytes
+
+    def render(
+        self, pose: Pose, pan_rad: float, lux: float, rng: np.random.Generator
+    ) -> RenderedFrame:
+        """The frame seen from robot `pose` with the camera at `pan_rad`, under `lux`."""
+        cam = self._undistorted.with_pan(pan_rad)
+        h_img_from_world = _homography_img_from_world(cam, pose)
+        albedo = self._floor(h_img_from_world)
+        self._draw_scene(albedo, cam, pose)
+        light = self._light(h_img_from_world)
+        irr_low: F32 = np.ascontiguousarray(light[..., 0])
+        sqrt_albedo: F32 = albedo.astype(np.float32)  # sRGB DN = 255·√(linear albedo), γ = 2
+        spec_low = light[..., 1]
+        if self._has_glare and float(spec_low.max()) > 0:  # sun glare: white light added
+            glare = cv2.resize(
+                np.ascontiguousarray(spec_low) / irr_low,
+                (cam.width_px, cam.height_px),
+                interpolation=cv2.INTER_LINEAR,
+            )
+            glare = glare * np.float32(255.0**2)
+            sqrt_albedo = cv2.sqrt(
+                cv2.add(cv2.multiply(sqrt_albedo, sqrt_albedo), cv2.merge([glare, glare, glare]))
+            )
+        if self._distort_maps is not None:
+            full, low = self._distort_maps
+            sqrt_albedo = cv2.remap(
+                sqrt_albedo, *full, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+            )
+            irr_low = cv2.remap(irr_low, *low, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        lw, lh = self.sensor.low_size
+        metered = cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
+        scene_mean = float(np.mean(metered * metered * irr_low[..., None])) / 255.0**2
+        exposure = self.sensor.expose(scene_mean, lux, rng)
+        o = self.options
+        image = self.sensor.capture(
+            sqrt_albedo,
+            irr_low,
+            exposure,
+            rng,
+            blur=(o.defocus_px, round(o.motion_blur_px)),
+        )
+        if o.jpeg_quality is not None:
+            ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, o.jpeg_quality])
+            decoded = cv2.imdecode(buf, cv2.IMREAD_COLOR) if ok else None
+            if decoded is not None:
+                image = decoded
+        truth = frame_truth(self.site, self.camera.with_pan(pan_rad), pose, lux)
+        return RenderedFrame(image=image, exposure=exposure, truth=truth)
+
+    # ---- floor -------------------------------------------------------------------------------
+    def _floor(self, h_img_from_world: F64) -> U8:
+        cam = self._undistorted
+        w, h = cam.width_px, cam.height_px
+        world_from_img = np.asarray(np.linalg.inv(h_img_from_world), dtype=np.float64)
+        tex = self.texture
+        levels = _row_levels(world_from_img, cam, tex.texel_m, len(tex.levels))
+        out = np.empty((h, w, 3), np.uint8)
+        start = 0
+        for end in [*(np.flatnonzero(np.diff(levels)) + 1).tolist(), h]:
+            level = int(levels[start])
+            scale = 1.0 / (tex.texel_m * 2**level)
+            shift = np.array([[1, 0, 0], [0, 1, start], [0, 0, 1.0]])
+            tex_from_band = (
+                np.array([[scale, 0, -0.5], [0, scale, -0.5], [0, 0, 1.0]]) @ world_from_img @ shift
+            )
+            n = tex.levels[level].shape[0]
+            corners = (
+                np.array(
+                    [
+                        [-0.5, -0.5, 1],
+                        [w - 0.5, -0.5, 1],
+                        [-0.5, end - start - 0.5, 1],
+                        [w - 0.5, end - start - 0.5, 1],
+                    ]
+                )
+                @ tex_from_band.T
+            )
+            xy = corners[:, :2] / corners[:, 2:3]
+            offset = np.floor(xy.min(axis=0) / n) * n
+            span = xy.max(axis=0) - offset
+            flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
+            if np.all(span < tex.tiles[level] * n - 2):
+                m = np.array([[1, 0, -offset[0]], [0, 1, -offset[1]], [0, 0, 1.0]]) @ tex_from_band
+                cv2.warpPerspective(
+                    tex.tiled[level],
+                    m,
+                    (w, end - start),
+                    dst=out[start:end],
+                    flags=flags,
+                    borderMode=cv2.BORDER_REPLICATE,
+                )
+            else:
+                cv2.warpPerspective(
+                    tex.levels[level],
+                    tex_from_band,
+                    (w, end - start),
+                    dst=out[start:end],
+                    flags=flags,
+                    borderMode=cv2.BORDER_WRAP,
+                )
+            start = end
+        return out
+
+    def _light(self, h_img_from_world: F64) -> F32:
+        """The light map as the camera sees it, at the sensor's low resolution (H/4, W/4, 2)."""
+        t = self.options.light_texel_m
+        lw, lh = self.sensor.low_size
+        qx, qy = self.camera.width_px / lw, self.camera.height_px / lh
+        tex_from_world = np.array([[1 / t, 0, -0.5], [0, 1 / t, -0.5], [0, 0, 1.0]])
+        img_from_low = np.array([[qx, 0, (qx - 1) / 2], [0, qy, (qy - 1) / 2], [0, 0, 1.0]])
+        m = tex_from_world @ np.linalg.inv(h_img_from_world) @ img_from_low
+        return cv2.warpPerspective(
+            self.light_map,
+            m,
+            (lw, lh),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+
+    # ---- scene objects -------------------------------------------------------------------------
+    def _draw_scene(self, albedo: U8, cam: CameraModel, pose: Pose) -> None:
+        if not self.scene:
+            return
+        robot_xy = _world_to_robot(self._vertices, pose)
+        r_cw, t = cam.opencv_pose()
+        depth = robot_xy @ r_cw[2, :2] + t[2]
+        uv = cam.ground_to_pixel(robot_xy).uv_px  # one vectorised projection for all objects
+        pieces = zip(
+            self.scene,
+            np.split(robot_xy, self._splits),
+            np.split(depth, self._splits),
+            np.split(uv, self._splits),
+            strict=True,
+        )
+        for obj, poly_r, d, poly_uv in pieces:
+            if np.all(d > _NEAR_M):
+                _fill_coverage(albedo, poly_uv, obj.bgr)
+            elif np.any(d > _NEAR_M):
+                clipped = _clip_near(poly_r, d - _NEAR_M)
+                if len(clipped) >= 3:
+                    _fill_coverage(albedo, cam.ground_to_pixel(clipped).uv_px, obj.bgr)
+
+
+def _world_to_robot(xy_w: F64, pose: Pose) -> F64:
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    dx, dy = xy_w[:, 0] - pose.x_m, xy_w[:, 1] - pose.y_m
+    return np.column_stack([c * dx + s * dy, -s * dx + c * dy])
+
+
+def _homography_img_from_world(cam: CameraModel, pose: Pose) -> F64:
+    """3×3 H with pixel ~ H · (x_w, y_w, 1) for floor points (undistorted pinhole)."""
+    r_cw, t = cam.opencv_pose()
+    h_img_from_robot = cam.camera_matrix @ np.column_stack([r_cw[:, 0], r_cw[:, 1], t])
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    robot_from_world = np.array(
+        [[c, s, -(c * pose.x_m + s * pose.y_m)], [-s, c, s * pose.x_m - c * pose.y_m], [0, 0, 1]]
+    )
+    return np.asarray(h_img_from_robot @ robot_from_world, dtype=np.float64)
+
+
+def _row_levels(
+    world_from_img: F64, cam: CameraModel, texel_m: float, n_levels: int
+) -> NDArray[np.int64]:
+    """Mip level per image row from the floor footprint of one pixel (geometric mean)."""
+    v = np.arange(cam.height_px, dtype=np.float64)
+    u = np.full_like(v, cam.cx_px)
+
+    def floor_at(du: float, dv: float) -> F64:
+        p = np.column_stack([u + du, v + dv, np.ones_like(v)]) @ world_from_img.T
+        return p[:, :2] / p[:, 2:3]
+
+    base = floor_at(0, 0)
+    fu = np.linalg.norm(floor_at(1, 0) - base, axis=1)
+    fv = np.linalg.norm(floor_at(0, 1) - base, axis=1)
+    footprint = np.sqrt(fu * fv) / texel_m
+    with np.errstate(divide="ignore", invalid="ignore"):
+        level = np.floor(np.log2(np.maximum(footprint, 1e-9)) + 0.5)
+    level = np.nan_to_num(level, nan=n_levels - 1, posinf=n_levels - 1)
+    return np.asarray(np.clip(level, 0, n_levels - 1), dtype=np.int64)
+
+
+def _clip_near(poly_r: F64, depth: F64) -> F64:
+    """Clip a floor polygon to the vertices of positive `depth` (Sutherland–Hodgman, one
+    plane): the part in front of the camera's near plane."""
+    out: list[F64] = []
+    n = len(poly_r)
+    for i in range(n):
+        a, b = poly_r[i], poly_r[(i + 1) % n]
+        da, db = depth[i], depth[(i + 1) % n]
+        if da > 0:
+            out.append(a)
+        if (da > 0) != (db > 0):
+            out.append(a + (b - a) * (da / (da - db)))
+    return np.array(out).reshape(-1, 2)
+
+
+def _fill_coverage(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
+    """Blend a filled polygon into `albedo` with its exact-ish area coverage."""
+    h, w = albedo.shape[:2]
+    lo, hi = uv.min(axis=0), uv.max(axis=0)
+    if lo[0] > w or lo[1] > h or hi[0] < -1 or hi[1] < -1 or not np.all(np.isfinite(lo)):
+        return
+    lo, hi = np.maximum(lo, -(2.0**20)), np.minimum(hi, 2.0**20)
+    u0, v0 = np.floor(lo).astype(int)
+    u1, v1 = np.ceil(hi).astype(int)
+    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1 + 1, w), min(v1 + 1, h)
+    if u0 >= u1 or v0 >= v1:
+        return
+    size = max(u1 - u0, v1 - v0)
+    shift = 4
+    f = 8 if size < 24 else 4 if size < 96 else 2 if size < 320 else 1  # supersampling
+    local = _inset_half_pixel((uv - (u0, v0) + 0.5) * f - 0.5) * (1 << shift)
+    canvas = np.zeros(((v1 - v0) * f, (u1 - u0) * f), np.uint8)
+    cv2.fillPoly(
+        canvas, [np.round(local).astype(np.int32).reshape(-1, 1, 2)], 255, cv2.LINE_8, shift
+    )
+    alpha = (
+        canvas if f == 1 else cv2.resize(canvas, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA)
+    )
+    region = albedo[v0:v1, u0:u1]
+    a = alpha.astype(np.float32)[..., None] * np.float32(1 / 255)
+    blended = region * (1 - a) + np.array(bgr, np.float32) * a
+    region[:] = np.clip(blended + 0.5, 0, 255).astype(np.uint8)
+
+
+def _inset_half_pixel(poly: F64) -> F64:
+    """Move every vertex half a pixel inwards: OpenCV fills every pixel from round(x_left) to
+    round(x_right) on a scanline, half a pixel more on each side than pixel centres inside."""
+    prev, nxt = np.roll(poly, 1, axis=0), np.roll(poly, -1, axis=0)
+    tangent = nxt - prev
+    normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+    length = np.hypot(normal[:, 0], normal[:, 1])
+    normal /= np.where(length > 0, length, 1.0)[:, None]
+    x, y = poly[:, 0], poly[:, 1]
+    area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    inward = -1.0 if area2 > 0 else 1.0  # (ty, -tx) points outwards for positive area
+    return np.asarray(poly + inward * 0.5 * normal, dtype=np.float64)
+
+
+def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> F32:
+    """(H, W, 2) float32 over the site: irradiance factor and specular glare (linear)."""
+    nx = math.ceil(site.size_m[0] / o.light_texel_m) + 1
+    ny = math.ceil(site.size_m[1] / o.light_texel_m) + 1
+    small = rng.standard_normal((max(ny // 50, 2), max(nx // 50, 2))).astype(np.float32)
+    irr = 1 + 0.06 * cv2.resize(small, (nx, ny), interpolation=cv2.INTER_CUBIC)
+    spec = np.zeros((ny, nx), np.float32)
+    for _ in range(o.shadows):
+        shadow: F32 = np.zeros((ny, nx), np.float32)
+        centre = (int(rng.uniform(0, nx)), int(rng.uniform(0, ny)))
+        axes = (
+            int(rng.uniform(0.3, 1.5) / o.light_texel_m),
+            int(rng.uniform(0.2, 0.8) / o.light_texel_m),
+        )
+        cv2.ellipse(shadow, centre, axes, float(rng.uniform(0, 180)), 0, 360, 1.0, -1)
+        shadow = cv2.GaussianBlur(shadow, (0, 0), 0.15 / o.light_texel_m)
+        irr *= 1 - rng.uniform(0.4, 0.6) * shadow
+    for _ in range(o.sun_patches):
+        patch: F32 = np.zeros((ny, nx), np.float32)
+        cx, cy = rng.uniform(0, nx), rng.uniform(0, ny)
+        half = np.array([rng.uniform(0.4, 1.2), rng.uniform(0.2, 0.6)]) / o.light_texel_m
+        angle = rng.uniform(0, math.pi)
+        c, s = math.cos(angle), math.sin(angle)
+        corners = np.array([[-1, -1], [1, -1], [1.3, 1], [-0.7, 1]]) * half  # a skewed window
+        pts = corners @ np.array([[c, s], [-s, c]]) + (cx, cy)
+        cv2.fillPoly(patch, [np.round(pts).astype(np.int32)], 1.0, cv2.LINE_AA)
+        patch = cv2.GaussianBlur(patch, (0, 0), 0.05 / o.light_texel_m)
+        irr += rng.uniform(1.5, 3.0) * patch  # direct sun on top of room light
+        spec += rng.uniform(0.6, 1.6) * patch  # glare: white light that washes out colour
+    return np.ascontiguousarray(np.dstack([irr, spec]))
+
+
+Maps = tuple[F32, F32]
+
+
+def _distortion_maps(camera: CameraModel, low_size: tuple[int, int]) -> tuple[Maps, Maps]:
+    """Remap tables sending each distorted pixel to where the undistorted render has it,
+    at full and at the sensor's low resolution."""
+    w, h = camera.width_px, camera.height_px
+    uu, vv = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    undist = cv2.undistortPoints(
+        np.column_stack([uu.ravel(), vv.ravel()]).reshape(-1, 1, 2),
+        camera.camera_matrix,
+        np.array(camera.distortion),
+        P=camera.camera_matrix,
+        criteria=(3, 20, 1e-10),
+    ).reshape(h, w, 2)
+    lw, lh = low_size
+    qx, qy = w / lw, h / lh
+    low = cv2.resize(undist.astype(np.float32), (lw, lh), interpolation=cv2.INTER_LINEAR)
+    low_x = (low[..., 0] - (qx - 1) / 2) / qx
+    low_y = (low[..., 1] - (qy - 1) / 2) / qy
+    full = (undist[..., 0].astype(np.float32), undist[..., 1].astype(np.float32))
+    return full, (low_x.astype(np.float32), low_y.astype(np.float32))
