@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from floorpilot.cli import camera_cmd, config_cmd, patterns_cmd
+from floorpilot.cli import calibrate_cmd, camera_cmd, config_cmd, patterns_cmd
 
 app = typer.Typer(
     name="floorpilot",
@@ -16,6 +16,7 @@ app = typer.Typer(
 app.add_typer(config_cmd.app, name="config")
 app.add_typer(camera_cmd.app, name="camera")
 app.add_typer(patterns_cmd.app, name="patterns")
+app.add_typer(calibrate_cmd.app, name="calibrate")
 
 
 def main() -> None:
