@@ -179,8 +179,7 @@ class PhotometricSensor:
         k = int(rng.integers(2))
         dy, dx = (int(v) for v in rng.integers(0, self._pad, size=2))
         z = self._bank[k, dy : dy + self.height_px, dx : dx + self.width_px]
-        cv2.accumulateProduct(z, sigma, out)
-        return cv2.convertScaleAbs(cv2.max(out, 0.0))
+        return cv2.add(out, cv2.multiply(z, sigma), dtype=cv2.CV_8U)  # saturates to 0–255
 
     def _sigma_table(self, c: float) -> F32:
         """σ of the encoded output for each clean output value (shot + read noise)."""

@@ -14,6 +14,7 @@ Geometry goes through the same `CameraModel` as the vision code, so pixels are e
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -54,13 +55,21 @@ class RenderOptions:
     photometry: CameraPhotometry = field(default_factory=CameraPhotometry)
 
 
-@dataclass(frozen=True)
 class RenderedFrame:
-    """One rendered frame: the BGR image, what the camera did, and the ground truth."""
+    """One rendered frame: the BGR image, what the camera did, and the ground truth.
 
-    image: U8
-    exposure: Exposure
-    truth: FrameTruth
+    The truth is computed on first access (it costs about as much as a floor warp) and then
+    kept; it depends only on the site, the camera, the pose and the light."""
+
+    def __init__(self, image: U8, exposure: Exposure, site: Site, camera: CameraModel,
+                 pose: Pose, lux: float) -> None:
+        self.image = image
+        self.exposure = exposure
+        self._truth_args = (site, camera, pose, lux)
+
+    @functools.cached_property
+    def truth(self) -> FrameTruth:
+        return frame_truth(*self._truth_args)
 
 
 class Renderer:
@@ -90,7 +99,8 @@ class Renderer:
         self._vertices = (
             np.vstack([obj.polygon_m for obj in self.scene]) if self.scene else (np.zeros((0, 2)))
         )
-        self._splits = np.cumsum([len(obj.polygon_m) for obj in self.scene])[:-1]
+        sizes = [len(obj.polygon_m) for obj in self.scene]
+        self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
         self.sensor = PhotometricSensor(
             camera.width_px, camera.height_px, o.photometry, np.random.default_rng(sensor_seq)
         )
@@ -150,8 +160,7 @@ class Renderer:
             decoded = cv2.imdecode(buf, cv2.IMREAD_COLOR) if ok else None
             if decoded is not None:
                 image = decoded
-        truth = frame_truth(self.site, self.camera.with_pan(pan_rad), pose, lux)
-        return RenderedFrame(image=image, exposure=exposure, truth=truth)
+        return RenderedFrame(image, exposure, self.site, self.camera.with_pan(pan_rad), pose, lux)
 
     # ---- floor -------------------------------------------------------------------------------
     def _floor(self, h_img_from_world: F64) -> U8:
@@ -231,18 +240,22 @@ class Renderer:
         r_cw, t = cam.opencv_pose()
         depth = robot_xy @ r_cw[2, :2] + t[2]
         uv = cam.ground_to_pixel(robot_xy).uv_px  # one vectorised projection for all objects
-        pieces = zip(
-            self.scene,
-            np.split(robot_xy, self._splits),
-            np.split(depth, self._splits),
-            np.split(uv, self._splits),
-            strict=True,
-        )
-        for obj, poly_r, d, poly_uv in pieces:
-            if np.all(d > _NEAR_M):
-                _fill_coverage(albedo, poly_uv, obj.bgr)
-            elif np.any(d > _NEAR_M):
-                clipped = _clip_near(poly_r, d - _NEAR_M)
+        # Per-object culling in one pass: bounding boxes and depth ranges by segment.
+        starts = self._starts
+        in_front = np.minimum.reduceat(depth, starts) > _NEAR_M
+        partly = np.maximum.reduceat(depth, starts) > _NEAR_M
+        safe_uv = np.where(np.isfinite(uv), uv, 0.0)
+        lo = np.minimum.reduceat(safe_uv, starts, axis=0)
+        hi = np.maximum.reduceat(safe_uv, starts, axis=0)
+        h, w = albedo.shape[:2]
+        on_screen = (lo[:, 0] < w) & (lo[:, 1] < h) & (hi[:, 0] > -1) & (hi[:, 1] > -1)
+        ends = [*starts[1:], len(depth)]
+        for k in np.flatnonzero(partly & (on_screen | ~in_front)):
+            obj, a0, a1 = self.scene[k], starts[k], ends[k]
+            if in_front[k]:
+                _fill_coverage(albedo, uv[a0:a1], obj.bgr)
+            else:
+                clipped = _clip_near(robot_xy[a0:a1], depth[a0:a1] - _NEAR_M)
                 if len(clipped) >= 3:
                     _fill_coverage(albedo, cam.ground_to_pixel(clipped).uv_px, obj.bgr)
 
@@ -323,24 +336,25 @@ def _fill_coverage(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
     alpha = (
         canvas if f == 1 else cv2.resize(canvas, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA)
     )
+    weight = alpha.astype(np.float32) * np.float32(1 / 255)
     region = albedo[v0:v1, u0:u1]
-    a = alpha.astype(np.float32)[..., None] * np.float32(1 / 255)
-    blended = region * (1 - a) + np.array(bgr, np.float32) * a
-    region[:] = np.clip(blended + 0.5, 0, 255).astype(np.uint8)
+    ink = np.empty_like(region)
+    ink[:] = bgr
+    region[:] = cv2.blendLinear(region, ink, 1 - weight, weight)
 
 
 def _inset_half_pixel(poly: F64) -> F64:
     """Move every vertex half a pixel inwards: OpenCV fills every pixel from round(x_left) to
     round(x_right) on a scanline, half a pixel more on each side than pixel centres inside."""
-    prev, nxt = np.roll(poly, 1, axis=0), np.roll(poly, -1, axis=0)
-    tangent = nxt - prev
-    normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
-    length = np.hypot(normal[:, 0], normal[:, 1])
-    normal /= np.where(length > 0, length, 1.0)[:, None]
+    prev = np.concatenate([poly[-1:], poly[:-1]])
+    nxt = np.concatenate([poly[1:], poly[:1]])
+    tx, ty = nxt[:, 0] - prev[:, 0], nxt[:, 1] - prev[:, 1]
+    length = np.sqrt(tx * tx + ty * ty)
+    length[length == 0] = 1.0
     x, y = poly[:, 0], poly[:, 1]
-    area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-    inward = -1.0 if area2 > 0 else 1.0  # (ty, -tx) points outwards for positive area
-    return np.asarray(poly + inward * 0.5 * normal, dtype=np.float64)
+    area2 = float(np.dot(x, nxt[:, 1]) - np.dot(y, nxt[:, 0]))
+    k = (-0.5 if area2 > 0 else 0.5) / length  # (ty, -tx) points outwards for positive area
+    return np.column_stack([x + k * ty, y - k * tx])
 
 
 def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> F32:

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from floorpilot.patterns.layout import Circle, PatternKind, PatternLayout
 from floorpilot.sim.site import Clutter, ClutterKind, Site
+from floorpilot.sim.world import cable_centreline_m
 
 __all__ = ["SceneObject", "build_scene", "circle_polygon"]
 
@@ -74,22 +75,17 @@ def _clutter_polygon(c: Clutter, rng: np.random.Generator) -> F64:
     length, width = c.size_m
     if c.kind is ClutterKind.DISC:
         return circle_polygon(c.x_m, c.y_m, length / 2, 64)
-    if c.kind is ClutterKind.STAIN:
+    if c.kind is ClutterKind.STAIN:  # a blob inside the length × width ellipse
         t = np.linspace(0, math.tau, 40, endpoint=False)
-        wobble = 1 + 0.25 * np.sin(3 * t + rng.uniform(0, 6)) + 0.1 * rng.standard_normal(40)
+        wobble = 0.85 + 0.1 * np.sin(3 * t + rng.uniform(0, 6)) + 0.05 * rng.uniform(-1, 1, 40)
         local = np.column_stack([length / 2 * wobble * np.cos(t), width / 2 * wobble * np.sin(t)])
         ch, sh = math.cos(c.heading_rad), math.sin(c.heading_rad)
         return np.asarray(local @ np.array([[ch, sh], [-sh, ch]]) + (c.x_m, c.y_m), np.float64)
-    if c.kind is ClutterKind.CABLE:
-        s = np.linspace(-0.5, 0.5, 24) * length
-        bend = c.curl * s / max(length, 1e-9)
-        heading = c.heading_rad + np.cumsum(np.gradient(bend))
-        xs = c.x_m + np.cumsum(np.cos(heading)) * (length / 24)
-        ys = c.y_m + np.cumsum(np.sin(heading)) * (length / 24)
-        xs -= xs.mean() - c.x_m
-        ys -= ys.mean() - c.y_m
-        centre = np.column_stack([xs, ys])
-        normal = np.column_stack([-np.sin(heading), np.cos(heading)]) * (width / 2)
+    if c.kind is ClutterKind.CABLE:  # the generator's centre line, thickened to its width
+        centre = cable_centreline_m(c, 24)
+        tangent = np.gradient(centre, axis=0)
+        tangent /= np.hypot(tangent[:, 0], tangent[:, 1])[:, None]
+        normal = np.column_stack([-tangent[:, 1], tangent[:, 0]]) * (width / 2)
         return np.vstack([centre + normal, (centre - normal)[::-1]])
     return _rect(c.x_m, c.y_m, c.heading_rad, length, width)
 
