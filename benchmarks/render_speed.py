@@ -16,6 +16,8 @@ import math
 import resource
 import statistics
 import time
+from collections.abc import Callable, Iterable
+from typing import Any
 
 import cv2
 import numpy as np
@@ -35,19 +37,55 @@ def poses_along_routes(site: Site, rng: np.random.Generator, n: int) -> list[tup
         ref = refs[int(rng.integers(len(refs)))]
         heading = rng.uniform(-math.pi, math.pi)
         back = rng.uniform(0.5, 2.5)
-        pose = Pose(ref.x_m - back * math.cos(heading), ref.y_m - back * math.sin(heading),
-                    heading + rng.normal(0, 0.2))
+        pose = Pose(
+            ref.x_m - back * math.cos(heading),
+            ref.y_m - back * math.sin(heading),
+            heading + rng.normal(0, 0.2),
+        )
         out.append((pose, float(rng.uniform(-0.5, 0.5))))
     return out
 
 
-def median_ms(fn, items) -> float:  # type: ignore[no-untyped-def]
+def median_ms(fn: Callable[[Any], object], items: Iterable[Any]) -> float:
     times = []
     for item in items:
         t0 = time.perf_counter()
         fn(item)
         times.append(time.perf_counter() - t0)
     return 1e3 * statistics.median(times)
+
+
+def bench_row(
+    floor: str, routes: int, options: RenderOptions, frames: int, seed: int
+) -> tuple[str, float, float, str, float, float]:
+    """(label, ms per frame, warp baseline ms, floor kind, peak RSS MB, renderer MB)."""
+    cfg = load_config(
+        overrides={"simulator.floor": floor, "simulator.routes": routes, "simulator.seed": seed}
+    )
+    rng = np.random.default_rng(seed)
+    site = generate_site(cfg, rng)
+    camera = CameraModel.from_config(cfg.camera)
+    renderer = Renderer(site, camera, options=options)
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    lights = list(LightClass)
+    items = [
+        (pose, pan, lux_for_class(lights[i % len(lights)], rng))
+        for i, (pose, pan) in enumerate(poses_along_routes(site, rng, frames))
+    ]
+    frame_rng = np.random.default_rng(seed)
+    ms = median_ms(lambda it: renderer.render(it[0], it[1], it[2], frame_rng), items)
+    texture = renderer.texture.levels[0]
+    m = np.array([[1.3, 0.4, 200.0], [0.02, 2.6, 150.0], [0.0, 0.0008, 1.0]])
+    size = (camera.width_px, camera.height_px)
+    flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
+    base = median_ms(lambda _: cv2.warpPerspective(texture, m, size, flags=flags), range(frames))
+    extra = (
+        "sun+shadows"
+        if options.sun_patches
+        else (f"jpeg {options.jpeg_quality}" if options.jpeg_quality else "plain")
+    )
+    label = f"{floor} {routes} route(s), {extra}"
+    return label, ms, base, renderer.site.floor.value, rss, renderer.nbytes / 1e6
 
 
 def main() -> None:
@@ -57,43 +95,25 @@ def main() -> None:
     args = parser.parse_args()
     cv2.setNumThreads(1)
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    rows = []
-    for floor, routes, options in (
+    cases = (
         ("clean", 1, RenderOptions()),
         ("harsh", 3, RenderOptions()),
         ("harsh", 3, RenderOptions(sun_patches=4, shadows=4)),
-        ("harsh", 3, RenderOptions(jpeg_quality=70)),
-    ):
-        cfg = load_config(overrides={"simulator.floor": floor, "simulator.routes": routes,
-                                     "simulator.seed": args.seed})
-        rng = np.random.default_rng(args.seed)
-        site = generate_site(cfg, rng)
-        camera = CameraModel.from_config(cfg.camera)
-        renderer = Renderer(site, camera, options=options)
-        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        lights = list(LightClass)
-        items = [(pose, pan, lux_for_class(lights[i % len(lights)], rng))
-                 for i, (pose, pan) in enumerate(poses_along_routes(site, rng, args.frames))]
-        frame_rng = np.random.default_rng(args.seed)
-        ms = median_ms(lambda it: renderer.render(it[0], it[1], it[2], frame_rng), items)
-        texture = renderer.texture.levels[0]
-        m = np.array([[1.3, 0.4, 200.0], [0.02, 2.6, 150.0], [0.0, 0.0008, 1.0]])
-        base = median_ms(
-            lambda _: cv2.warpPerspective(texture, m, (camera.width_px, camera.height_px),
-                                          flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP),
-            range(args.frames),
-        )
-        label = f"{floor} {routes} route(s)"
-        extra = ("sun+shadows" if options.sun_patches else
-                 "jpeg 70" if options.jpeg_quality else "plain")
-        rows.append((f"{label}, {extra}", ms, base, renderer.site.floor.value, rss,
-                     renderer.nbytes / 1e6))
-    print(f"{args.frames} frames per row, 640×480, one thread, five light classes, seed {args.seed}")
-    print(f"{'scene':<34}{'ms/frame':>9}{'fps':>8}{'warp ms':>9}{'ratio':>7}  "
-          f"{'floor':<8}{'renderer MB':>12}{'peak RSS MB':>12}")
+        ("harsh", 3, RenderOptions.ip_camera()),
+    )
+    rows = [bench_row(floor, routes, opts, args.frames, args.seed) for floor, routes, opts in cases]
+    print(
+        f"{args.frames} frames per row, 640×480, one thread, five light classes, seed {args.seed}"
+    )
+    print(
+        f"{'scene':<34}{'ms/frame':>9}{'fps':>8}{'warp ms':>9}{'ratio':>7}  "
+        f"{'floor':<8}{'renderer MB':>12}{'peak RSS MB':>12}"
+    )
     for label, ms, base, floor_kind, rss, mb in rows:
-        print(f"{label:<34}{ms:>9.2f}{1e3 / ms:>8.0f}{base:>9.2f}{ms / base:>7.1f}  "
-              f"{floor_kind:<8}{mb:>12.0f}{rss:>12.0f}")
+        print(
+            f"{label:<34}{ms:>9.2f}{1e3 / ms:>8.0f}{base:>9.2f}{ms / base:>7.1f}  "
+            f"{floor_kind:<8}{mb:>12.0f}{rss:>12.0f}"
+        )
     print(f"(process RSS before building renderers: {rss_before:.0f} MB)")
 
 

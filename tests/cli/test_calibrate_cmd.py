@@ -33,8 +33,17 @@ def _error_line(output: str) -> str:
 
 
 def _paper_camera(tilt_deg: float) -> CameraModel:
-    return CameraModel(W, H, (W / 2) / math.tan(PSI), (H / 2) / math.tan(ALPHA),
-                       (W - 1) / 2, (H - 1) / 2, 0.37, math.radians(tilt_deg), model="paper")
+    return CameraModel(
+        W,
+        H,
+        (W / 2) / math.tan(PSI),
+        (H / 2) / math.tan(ALPHA),
+        (W - 1) / 2,
+        (H - 1) / 2,
+        0.37,
+        math.radians(tilt_deg),
+        model="paper",
+    )
 
 
 def _reference_pixels() -> dict[str, tuple[float, float]]:
@@ -81,8 +90,7 @@ def test_paper_takes_resolution_from_config(tmp_path: Path):
     out = tmp_path / "out.yaml"
     result = runner.invoke(
         calibrate_cmd.app,
-        ["paper", "--from", str(refs), "--set", "camera.resolution_px=[1280, 960]", "-o",
-         str(out)],
+        ["paper", "--from", str(refs), "--set", "camera.resolution_px=[1280, 960]", "-o", str(out)],
     )
     assert result.exit_code == 0, result.output
     assert "α = 17.25°" in result.output
@@ -93,7 +101,9 @@ def test_paper_guided_prompts(tmp_path: Path):
     px = _reference_pixels()
     l_m = 0.37 / math.tan(math.radians(20.0))
     answers = [
-        "0.3", "0.37", repr(l_m),
+        "0.3",
+        "0.37",
+        repr(l_m),
         "not a pixel",  # refused, asked again
         "{} {}".format(*px["alpha_point_px"]),
         "{}, {}".format(*px["psi_point_px"]),
@@ -118,8 +128,7 @@ def test_paper_guided_prompts(tmp_path: Path):
 
 def test_paper_pinhole_model_differs(tmp_path: Path):
     refs = _refs_yaml(tmp_path / "refs.yaml")
-    result = runner.invoke(calibrate_cmd.app, ["paper", "--from", str(refs), "--model",
-                                               "pinhole"])
+    result = runner.invoke(calibrate_cmd.app, ["paper", "--from", str(refs), "--model", "pinhole"])
     assert result.exit_code == 0, result.output
     assert "model pinhole" in result.output
     assert "α = 17.25°" not in result.output
@@ -133,8 +142,10 @@ def test_paper_pinhole_model_differs(tmp_path: Path):
         (["chessboard", ".", "--board", "9by6", "-o", "x.yaml"], "error: --board '9by6'"),
         (["chessboard", "/nonexistent/dir", "-o", "x.yaml"], "error: /nonexistent/dir: not a"),
         (["chessboard", ".", "--square-mm", "-3", "-o", "x.yaml"], "error: --square-mm -3"),
-        (["mount", "x.png", "--board-centre-m", "one", "-o", "x.yaml"],
-         "error: --board-centre-m 'one'"),
+        (
+            ["mount", "x.png", "--board-centre-m", "one", "-o", "x.yaml"],
+            "error: --board-centre-m 'one'",
+        ),
     ],
 )
 def test_one_line_errors(args, start):
@@ -158,9 +169,12 @@ def test_paper_refuses_tilt_not_above_alpha(tmp_path: Path):
 K = np.array([[700.0, 0.0, 322.0], [0.0, 705.0, 236.0], [0.0, 0.0, 1.0]])
 DIST = (-0.25, 0.08, 0.001, -0.0005, 0.0)
 POSES = [
-    (0.45, 0.0, 0.0, 0.0, (0.0, 0.0)), (0.5, 0.5, 0.0, 0.1, (0.06, 0.0)),
-    (0.5, 0.0, -0.5, 0.0, (0.0, -0.04)), (0.55, 0.35, 0.35, 0.3, (0.1, 0.07)),
-    (0.55, -0.35, -0.35, -0.2, (-0.1, -0.07)), (0.45, 0.1, 0.6, -0.4, (0.03, -0.02)),
+    (0.45, 0.0, 0.0, 0.0, (0.0, 0.0)),
+    (0.5, 0.5, 0.0, 0.1, (0.06, 0.0)),
+    (0.5, 0.0, -0.5, 0.0, (0.0, -0.04)),
+    (0.55, 0.35, 0.35, 0.3, (0.1, 0.07)),
+    (0.55, -0.35, -0.35, -0.2, (-0.1, -0.07)),
+    (0.45, 0.1, 0.6, -0.4, (0.03, -0.02)),
 ]
 
 
@@ -202,28 +216,45 @@ def test_chessboard_without_boards_fails(tmp_path: Path):
 
 
 def _intrinsics_config(path: Path, **camera: object) -> Path:
-    lines = ["camera:", "  intrinsics: {fx: 700.0, fy: 705.0, cx: 322.0, cy: 236.0}",
-             "  distortion: {k1: -0.25, k2: 0.08, p1: 0.001, p2: -0.0005, k3: 0.0}"]
+    lines = [
+        "camera:",
+        "  intrinsics: {fx: 700.0, fy: 705.0, cx: 322.0, cy: 236.0}",
+        "  distortion: {k1: -0.25, k2: 0.08, p1: 0.001, p2: -0.0005, k3: 0.0}",
+    ]
     lines += [f"  {key}: {value}" for key, value in camera.items()]
     path.write_text("\n".join(lines) + "\n")
     return path
 
 
 def test_mount_end_to_end(tmp_path: Path):
-    truth = load_config(_intrinsics_config(tmp_path / "truth.yaml", mount_height_m=0.37,
-                                           tilt_deg=20.0, pan_deg=5.0))
+    truth = load_config(
+        _intrinsics_config(tmp_path / "truth.yaml", mount_height_m=0.37, tilt_deg=20.0, pan_deg=5.0)
+    )
     cam = CameraModel.from_config(truth.camera)
     board = Chessboard(inner=(9, 6), square_m=0.035)
-    img = render_floor_board(board, cam, (0.75, 0.05), noise_sigma=1.0,
-                             rng=np.random.default_rng(2))
+    img = render_floor_board(
+        board, cam, (0.75, 0.05), noise_sigma=1.0, rng=np.random.default_rng(2)
+    )
     image = tmp_path / "floor.png"
     assert cv2.imwrite(str(image), img)
     start = _intrinsics_config(tmp_path / "start.yaml", mount_height_m=0.5, tilt_deg=30.0)
     out = tmp_path / "mount.yaml"
     result = runner.invoke(
         calibrate_cmd.app,
-        ["mount", str(image), "--board", "9x6", "--square-mm", "35",
-         "--board-centre-m", "0.75,0.05", "--config", str(start), "-o", str(out)],
+        [
+            "mount",
+            str(image),
+            "--board",
+            "9x6",
+            "--square-mm",
+            "35",
+            "--board-centre-m",
+            "0.75,0.05",
+            "--config",
+            str(start),
+            "-o",
+            str(out),
+        ],
     )
     assert result.exit_code == 0, result.output
     assert "height 0.37" in result.output

@@ -16,15 +16,20 @@ MM_PER_PT = 25.4 / 72
 
 
 def ink_fills(path: Path) -> set[tuple[int, ...]]:
-    return {tuple(round(f * 255) for f in d["fill"]) for page in pymupdf.open(path)
-            for d in page.get_drawings()
-            if d.get("fill") is not None and d["rect"].width * MM_PER_PT > 20}
+    return {
+        tuple(round(f * 255) for f in d["fill"])
+        for page in pymupdf.open(path)
+        for d in page.get_drawings()
+        if d.get("fill") is not None and d["rect"].width * MM_PER_PT > 20
+    }
 
 
 def test_print_path_on_a3_is_one_page(tmp_path: Path) -> None:
     out = tmp_path / "red_path.pdf"
-    result = runner.invoke(patterns_cmd.app, ["print", "--kind", "path", "--colour", "red",
-                                              "--paper", "A3", "-o", str(out)])
+    result = runner.invoke(
+        patterns_cmd.app,
+        ["print", "--kind", "path", "--colour", "red", "--paper", "A3", "-o", str(out)],
+    )
     assert result.exit_code == 0, result.output
     assert "1 sheet of A3" in result.stdout
     assert f"wrote {out}" in result.stdout
@@ -36,8 +41,9 @@ def test_print_path_on_a3_is_one_page(tmp_path: Path) -> None:
     assert ink_fills(out) == {(205, 35, 40)}
 
 
-@pytest.mark.parametrize(("kind", "paper", "pages"),
-                         [("home", "A3", 2), ("destination", "a3", 2), ("path", "A4", 3)])
+@pytest.mark.parametrize(
+    ("kind", "paper", "pages"), [("home", "A3", 2), ("destination", "a3", 2), ("path", "A4", 3)]
+)
 def test_print_multi_sheet_pdf(tmp_path: Path, kind: str, paper: str, pages: int) -> None:
     out = tmp_path / f"{kind}.pdf"
     args = ["print", "-k", kind, "--paper", paper, "-o", str(out)]
@@ -64,25 +70,39 @@ def test_print_svg_from_the_suffix_writes_a_file_per_sheet(tmp_path: Path) -> No
 
 
 def test_format_option_adds_the_missing_suffix(tmp_path: Path) -> None:
-    result = runner.invoke(patterns_cmd.app,
-                           ["print", "-o", str(tmp_path / "sheet"), "--format", "svg"])
+    result = runner.invoke(
+        patterns_cmd.app, ["print", "-o", str(tmp_path / "sheet"), "--format", "svg"]
+    )
     assert result.exit_code == 0, result.output
     assert (tmp_path / "sheet.svg").exists()
 
 
 def test_custom_colour_through_set_and_config(tmp_path: Path) -> None:
     out = tmp_path / "y.pdf"
-    result = runner.invoke(patterns_cmd.app, [
-        "print", "--colour", "yellow", "-o", str(out),
-        "--set", "patterns.colours.yellow.ink_rgb=[230, 200, 30]"])
+    result = runner.invoke(
+        patterns_cmd.app,
+        [
+            "print",
+            "--colour",
+            "yellow",
+            "-o",
+            str(out),
+            "--set",
+            "patterns.colours.yellow.ink_rgb=[230, 200, 30]",
+        ],
+    )
     assert result.exit_code == 0, result.output
     assert ink_fills(out) == {(230, 200, 30)}
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("patterns:\n  colours:\n    orange:\n      ink_rgb: [240, 120, 20]\n"
-                   "      hue_deg: 25\n", encoding="utf-8")
+    cfg.write_text(
+        "patterns:\n  colours:\n    orange:\n      ink_rgb: [240, 120, 20]\n      hue_deg: 25\n",
+        encoding="utf-8",
+    )
     out2 = tmp_path / "o.pdf"
-    result = runner.invoke(patterns_cmd.app, ["print", "--colour", "orange", "-c", str(cfg),
-                                              "-k", "home", "-o", str(out2)])
+    result = runner.invoke(
+        patterns_cmd.app,
+        ["print", "--colour", "orange", "-c", str(cfg), "-k", "home", "-o", str(out2)],
+    )
     assert result.exit_code == 0, result.output
     assert ink_fills(out2) == {(240, 120, 20)}
 
@@ -98,8 +118,7 @@ def test_custom_colour_through_set_and_config(tmp_path: Path) -> None:
         (["--set", "patterns.spacing_m=0.1"], "patterns.spacing_m"),
     ],
 )
-def test_bad_input_is_refused_with_one_line(tmp_path: Path, args: list[str], message: str
-                                            ) -> None:
+def test_bad_input_is_refused_with_one_line(tmp_path: Path, args: list[str], message: str) -> None:
     out = tmp_path / "x.pdf"
     result = runner.invoke(patterns_cmd.app, ["print", "-o", str(out), *args])
     assert result.exit_code == 2

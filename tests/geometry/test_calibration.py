@@ -117,8 +117,16 @@ def test_eq15_and_eq16_invert_the_paper_model():
 def _camera(alpha: float, h: float, tilt: float, model: str) -> CameraModel:
     psi = math.atan(math.tan(alpha) * W / H)  # square pixels
     return CameraModel(
-        W, H, (W / 2) / math.tan(psi), (H / 2) / math.tan(alpha), (W - 1) / 2, (H - 1) / 2,
-        h, tilt, 0.0, model=model,  # type: ignore[arg-type]
+        W,
+        H,
+        (W / 2) / math.tan(psi),
+        (H / 2) / math.tan(alpha),
+        (W - 1) / 2,
+        (H - 1) / 2,
+        h,
+        tilt,
+        0.0,
+        model=model,  # type: ignore[arg-type]
     )
 
 
@@ -141,7 +149,10 @@ def make_references(
     uv2 = cam2.ground_to_pixel([[d, 0.0]])
     assert uv2.valid.all()
     refs = PaperReferences(
-        k_m=k_signed, h_m=h, l_m=l_m, d_m=d,
+        k_m=k_signed,
+        h_m=h,
+        l_m=l_m,
+        d_m=d,
         alpha_point_px=(float(uv.uv_px[0, 0]), float(uv.uv_px[0, 1])),
         psi_point_px=(float(uv.uv_px[1, 0]), float(uv.uv_px[1, 1])),
         theta_point_px=(float(uv2.uv_px[0, 0]), float(uv2.uv_px[0, 1])),
@@ -152,8 +163,9 @@ def make_references(
 
 @pytest.mark.parametrize("model", ["paper", "pinhole"])
 def test_paper_robot_recovered(model):
-    refs, cam = make_references(model, PAPER_ALPHA, 0.37, math.radians(20), math.radians(20),
-                                0.7, False)
+    refs, cam = make_references(
+        model, PAPER_ALPHA, 0.37, math.radians(20), math.radians(20), 0.7, False
+    )
     got = solve_paper_calibration(refs, model=model)
     assert math.degrees(got.alpha_rad) == pytest.approx(17.25, abs=1e-6)
     assert math.degrees(got.psi_rad) == pytest.approx(math.degrees(cam.psi_rad), abs=1e-6)
@@ -162,8 +174,9 @@ def test_paper_robot_recovered(model):
 
 def test_paper_variant_is_not_exact_for_a_pinhole_camera():
     """The linear β = r·α model misreads a real pinhole camera (away from centre and edges)."""
-    refs, _ = make_references("pinhole", PAPER_ALPHA, 0.37, math.radians(20), math.radians(25),
-                              0.5, False)
+    refs, _ = make_references(
+        "pinhole", PAPER_ALPHA, 0.37, math.radians(20), math.radians(25), 0.5, False
+    )
     got = solve_paper_calibration(refs, model="paper")
     assert abs(math.degrees(got.alpha_rad - PAPER_ALPHA)) > 0.2
 
@@ -192,8 +205,9 @@ def test_paper_procedures_recover_generating_angles(
 
 
 def test_references_yaml_and_config_updates(tmp_path: Path):
-    refs, _ = make_references("paper", PAPER_ALPHA, 0.37, math.radians(20), math.radians(22),
-                              0.6, True)
+    refs, _ = make_references(
+        "paper", PAPER_ALPHA, 0.37, math.radians(20), math.radians(22), 0.6, True
+    )
     path = tmp_path / "refs.yaml"
     path.write_text(
         "\n".join(
@@ -236,12 +250,18 @@ DIST_TRUE = np.array([-0.25, 0.08, 0.001, -0.0005, 0.0])
 BOARD = Chessboard(inner=(9, 6), square_m=0.025)
 # (distance, yaw, pitch, roll, offset): fronto-parallel, tilted both ways, corners of the view
 POSES = [
-    (0.45, 0.0, 0.0, 0.0, (0.0, 0.0)), (0.5, 0.5, 0.0, 0.1, (0.06, 0.0)),
-    (0.5, -0.5, 0.0, -0.1, (-0.06, 0.0)), (0.5, 0.0, 0.5, 0.05, (0.0, 0.04)),
-    (0.5, 0.0, -0.5, 0.0, (0.0, -0.04)), (0.55, 0.35, 0.35, 0.3, (0.1, 0.07)),
-    (0.55, -0.35, 0.35, -0.3, (-0.1, 0.07)), (0.55, 0.35, -0.35, 0.2, (0.1, -0.07)),
-    (0.55, -0.35, -0.35, -0.2, (-0.1, -0.07)), (0.4, 0.2, -0.2, 1.2, (0.0, 0.0)),
-    (0.6, -0.6, 0.1, 0.0, (0.0, 0.0)), (0.45, 0.1, 0.6, -0.4, (0.03, -0.02)),
+    (0.45, 0.0, 0.0, 0.0, (0.0, 0.0)),
+    (0.5, 0.5, 0.0, 0.1, (0.06, 0.0)),
+    (0.5, -0.5, 0.0, -0.1, (-0.06, 0.0)),
+    (0.5, 0.0, 0.5, 0.05, (0.0, 0.04)),
+    (0.5, 0.0, -0.5, 0.0, (0.0, -0.04)),
+    (0.55, 0.35, 0.35, 0.3, (0.1, 0.07)),
+    (0.55, -0.35, 0.35, -0.3, (-0.1, 0.07)),
+    (0.55, 0.35, -0.35, 0.2, (0.1, -0.07)),
+    (0.55, -0.35, -0.35, -0.2, (-0.1, -0.07)),
+    (0.4, 0.2, -0.2, 1.2, (0.0, 0.0)),
+    (0.6, -0.6, 0.1, 0.0, (0.0, 0.0)),
+    (0.45, 0.1, 0.6, -0.4, (0.03, -0.02)),
 ]
 
 
@@ -251,8 +271,7 @@ def views() -> list[np.ndarray]:
     out = []
     for dist_m, yaw, pitch, roll, off in POSES:
         rot, t = look_at_pose(dist_m, yaw_rad=yaw, pitch_rad=pitch, roll_rad=roll, offset_m=off)
-        out.append(render_board(BOARD, K_TRUE, DIST_TRUE, (W, H), rot, t, noise_sigma=1.5,
-                                rng=rng))
+        out.append(render_board(BOARD, K_TRUE, DIST_TRUE, (W, H), rot, t, noise_sigma=1.5, rng=rng))
     return out
 
 
@@ -305,7 +324,11 @@ def test_folder_loader_skips_bad_files_with_reasons(tmp_path: Path, views):
     (tmp_path / "sub").mkdir()
     loaded = load_images(tmp_path)
     assert [f.path.name for f in loaded.images] == [
-        "blank.png", "view0.png", "view1.png", "view2.png", "view3.png"
+        "blank.png",
+        "view0.png",
+        "view1.png",
+        "view2.png",
+        "view3.png",
     ]
     reasons = {s.name: s.reason for s in loaded.skipped}
     assert reasons == {
@@ -361,12 +384,28 @@ FLOOR_BOARD = Chessboard(inner=(9, 6), square_m=0.035)
 )
 def test_mount_recovered(height_m, tilt_deg, pan_deg, centre):
     dist = tuple(float(x) for x in DIST_TRUE)
-    cam = CameraModel(W, H, 700.0, 705.0, 322.0, 236.0, height_m, math.radians(tilt_deg),
-                      math.radians(pan_deg), dist)  # type: ignore[arg-type]
+    cam = CameraModel(
+        W,
+        H,
+        700.0,
+        705.0,
+        322.0,
+        236.0,
+        height_m,
+        math.radians(tilt_deg),
+        math.radians(pan_deg),
+        dist,
+    )  # type: ignore[arg-type]
     board = FLOOR_BOARD if height_m < 0.8 else Chessboard(inner=(9, 6), square_m=0.05)
     img = render_floor_board(board, cam, centre, noise_sigma=1.5, rng=np.random.default_rng(3))
-    m = calibrate_mount(img, board_inner=board.inner, square_m=board.square_m,
-                        board_centre_m=centre, camera_matrix=cam.camera_matrix, distortion=dist)
+    m = calibrate_mount(
+        img,
+        board_inner=board.inner,
+        square_m=board.square_m,
+        board_centre_m=centre,
+        camera_matrix=cam.camera_matrix,
+        distortion=dist,
+    )
     assert abs(m.height_m - height_m) < 0.002  # required 5 mm
     assert abs(math.degrees(m.tilt_rad) - tilt_deg) < 0.1  # required 0.3°
     assert abs(math.degrees(m.pan_rad) - pan_deg) < 0.2
@@ -392,9 +431,13 @@ def test_mount_resolves_corner_order_ambiguity():
     grid = corners.reshape(rows, cols, 2)
     orders = [grid, grid[::-1, ::-1], grid[:, ::-1], grid[::-1, :]]
     results = [
-        solve_mount(g.reshape(-1, 2), board_inner=FLOOR_BOARD.inner,
-                    square_m=FLOOR_BOARD.square_m, board_centre_m=(0.7, 0.0),
-                    camera_matrix=cam.camera_matrix)
+        solve_mount(
+            g.reshape(-1, 2),
+            board_inner=FLOOR_BOARD.inner,
+            square_m=FLOOR_BOARD.square_m,
+            board_centre_m=(0.7, 0.0),
+            camera_matrix=cam.camera_matrix,
+        )
         for g in orders
     ]
     for m in results:
@@ -414,5 +457,9 @@ def test_mount_refusals():
     with pytest.raises(CalibrationError, match="under the camera"):
         solve_mount(corners, board_inner=(9, 6), board_centre_m=(0.0, 0.0), **kwargs)
     with pytest.raises(CalibrationError, match="no chessboard"):
-        calibrate_mount(np.full((H, W, 3), 90, np.uint8), board_inner=(9, 6),
-                        board_centre_m=(0.7, 0.0), **kwargs)
+        calibrate_mount(
+            np.full((H, W, 3), 90, np.uint8),
+            board_inner=(9, 6),
+            board_centre_m=(0.7, 0.0),
+            **kwargs,
+        )

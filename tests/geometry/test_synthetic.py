@@ -52,34 +52,39 @@ def test_shade_squares_and_margin():
     assert np.isnan(out[3])  # off the sheet
     # box filtering: straddling an edge gives the mean, inside a square the square's colour
     wide = np.full(2, 0.5 * s)
-    mixed = board.shade(np.array([-4.0 * s, -3.5 * s]), np.array([-3.4 * s, -3.4 * s]),
-                        (wide, np.zeros(2)))
+    mixed = board.shade(
+        np.array([-4.0 * s, -3.5 * s]), np.array([-3.4 * s, -3.4 * s]), (wide, np.zeros(2))
+    )
     assert mixed[0] == pytest.approx((board.black + board.white) / 2)
     assert mixed[1] == pytest.approx(board.white, abs=0.01)
     # the sheet's edge (x = −6s) blends into the background; white squares meet the margin
     # without a seam (x = −5s beside the light square (0, 1))
-    edge = board.shade(np.array([-6.0 * s, -5.0 * s]), np.array([0.0, -2.0 * s]),
-                       (wide, wide), background=100.0)
+    edge = board.shade(
+        np.array([-6.0 * s, -5.0 * s]), np.array([0.0, -2.0 * s]), (wide, wide), background=100.0
+    )
     assert edge[0] == pytest.approx((board.white + 100.0) / 2, abs=0.01)
     assert edge[1] == pytest.approx(board.white, abs=0.01)
 
 
 @pytest.mark.parametrize(
     ("distance_m", "yaw", "pitch", "roll", "offset"),
-    [(0.45, 0.0, 0.0, 0.0, (0.0, 0.0)), (0.55, 0.4, -0.3, 0.25, (0.08, 0.05)),
-     (0.5, -0.5, 0.4, -1.0, (-0.07, -0.04))],
+    [
+        (0.45, 0.0, 0.0, 0.0, (0.0, 0.0)),
+        (0.55, 0.4, -0.3, 0.25, (0.08, 0.05)),
+        (0.5, -0.5, 0.4, -1.0, (-0.07, -0.04)),
+    ],
 )
 def test_held_board_corners_match_projection(distance_m, yaw, pitch, roll, offset):
     board = Chessboard(inner=(9, 6), square_m=0.025)
-    rot, t = look_at_pose(distance_m, yaw_rad=yaw, pitch_rad=pitch, roll_rad=roll,
-                          offset_m=offset)
+    rot, t = look_at_pose(distance_m, yaw_rad=yaw, pitch_rad=pitch, roll_rad=roll, offset_m=offset)
     img = render_board(board, K, DIST, (W, H), rot, t)
     assert img.shape == (H, W, 3)
     assert img.dtype == np.uint8
     det = find_chessboard(img, board.inner)
     assert det.found
-    expected, _ = cv2.projectPoints(board.object_points(), cv2.Rodrigues(rot)[0], t, K,
-                                    np.array(DIST))
+    expected, _ = cv2.projectPoints(
+        board.object_points(), cv2.Rodrigues(rot)[0], t, K, np.array(DIST)
+    )
     err = _match(det.corners_px, expected.reshape(-1, 2))
     assert np.abs(err).max() < 0.15  # anti-aliased edges: no ~1/(2s) px quantisation
     assert np.sqrt(np.mean(err**2)) < 0.07
@@ -106,12 +111,9 @@ def test_floor_board_corners_match_camera_model():
 def test_noise_is_seeded_and_required_rng():
     board = Chessboard()
     rot, t = look_at_pose(0.5)
-    a = render_board(board, K, DIST, (W, H), rot, t, noise_sigma=2.0,
-                     rng=np.random.default_rng(5))
-    b = render_board(board, K, DIST, (W, H), rot, t, noise_sigma=2.0,
-                     rng=np.random.default_rng(5))
-    c = render_board(board, K, DIST, (W, H), rot, t, noise_sigma=2.0,
-                     rng=np.random.default_rng(6))
+    a = render_board(board, K, DIST, (W, H), rot, t, noise_sigma=2.0, rng=np.random.default_rng(5))
+    b = render_board(board, K, DIST, (W, H), rot, t, noise_sigma=2.0, rng=np.random.default_rng(5))
+    c = render_board(board, K, DIST, (W, H), rot, t, noise_sigma=2.0, rng=np.random.default_rng(6))
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
     with pytest.raises(ValueError, match="rng"):

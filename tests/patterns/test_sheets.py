@@ -59,12 +59,17 @@ def ink_mask(pix: Any, ink: tuple[int, int, int], tol: int = 40) -> np.ndarray:
 @pytest.fixture(scope="module")
 def pdfs(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str, str], Path]:
     out = tmp_path_factory.mktemp("sheets")
-    jobs = [("path", "red", "A3"), ("home", "green", "A3"), ("destination", "blue", "A3"),
-            ("path", "black", "A4")]
+    jobs = [
+        ("path", "red", "A3"),
+        ("home", "green", "A3"),
+        ("destination", "blue", "A3"),
+        ("path", "black", "A4"),
+    ]
     made = {}
     for kind, colour, paper in jobs:
-        (path,) = render_sheets(PatternKind(kind), colour, GEOMETRY, paper,
-                                out / f"{kind}_{colour}_{paper}.pdf")
+        (path,) = render_sheets(
+            PatternKind(kind), colour, GEOMETRY, paper, out / f"{kind}_{colour}_{paper}.pdf"
+        )
         made[(kind, colour, paper)] = path
     return made
 
@@ -108,17 +113,21 @@ def test_windows_tile_the_printable_area_with_the_overlap() -> None:
     kind=st.sampled_from(list(PatternKind)),
     paper=st.sampled_from(list(Paper)),
 )
-def test_plan_covers_every_circle(large: float, ratio: float, extra: float, kind: PatternKind,
-                                  paper: Paper) -> None:
+def test_plan_covers_every_circle(
+    large: float, ratio: float, extra: float, kind: PatternKind, paper: Paper
+) -> None:
     small = large * ratio
-    geometry = PatternsConfig(large_diameter_m=large, small_diameter_m=small,
-                              spacing_m=(large + small) / 2 + extra)
+    geometry = PatternsConfig(
+        large_diameter_m=large, small_diameter_m=small, spacing_m=(large + small) / 2 + extra
+    )
     plan = plan_sheets(kind, geometry, paper)
     for c in plan.circles:  # every rim point lies in some window
         for x, y in c.rim_m(36):
-            assert any(s.window.x0_m - 1e-9 <= x <= s.window.x1_m + 1e-9
-                       and s.window.y0_m - 1e-9 <= y <= s.window.y1_m + 1e-9
-                       for s in plan.sheets)
+            assert any(
+                s.window.x0_m - 1e-9 <= x <= s.window.x1_m + 1e-9
+                and s.window.y0_m - 1e-9 <= y <= s.window.y1_m + 1e-9
+                for s in plan.sheets
+            )
     for j in plan.joints:
         for x, y in j.marks:
             assert j.strip.x0_m <= x <= j.strip.x1_m
@@ -137,7 +146,8 @@ def test_pdf_page_size_and_circles_from_vectors(pdfs: dict[tuple[str, str, str],
     assert sizes[1] == (pytest.approx(200.0, abs=0.5), pytest.approx(200.0, abs=0.5))
     (u0, v0), (u1, v1) = sorted(
         to_page_mm(page, (d["rect"].x0 + d["rect"].x1) / 2, (d["rect"].y0 + d["rect"].y1) / 2)
-        for d in discs)
+        for d in discs
+    )
     assert math.hypot(u1 - u0, v1 - v0) == pytest.approx(250.0, abs=0.5)
     assert v1 == pytest.approx(v0, abs=0.01)  # the axis runs along the page
     plan = plan_sheets(PatternKind.PATH, GEOMETRY, "A3")
@@ -171,8 +181,11 @@ def test_rasterised_ink_has_the_right_diameters_and_spacing(
 @pytest.mark.parametrize("colour", ["black", "red", "green", "blue"])
 def test_ink_colour_is_the_configured_ink(colour: str, tmp_path: Path) -> None:
     (path,) = render_sheets(PatternKind.PATH, colour, GEOMETRY, "A3", tmp_path / "p.pdf")
-    discs = [d for d in pymupdf.open(path)[0].get_drawings()
-             if d.get("fill") is not None and d["rect"].width * MM_PER_PT > 20]
+    discs = [
+        d
+        for d in pymupdf.open(path)[0].get_drawings()
+        if d.get("fill") is not None and d["rect"].width * MM_PER_PT > 20
+    ]
     assert len(discs) == 2
     assert {tuple(round(f * 255) for f in d["fill"]) for d in discs} == {ink_of(colour)}
 
@@ -182,8 +195,9 @@ def test_custom_colour_from_the_config_prints(tmp_path: Path) -> None:
     (path,) = render_sheets(PatternKind.HOME, "yellow", geometry, "A3", tmp_path / "y.pdf")
     doc = pymupdf.open(path)
     assert doc.page_count == 2
-    assert all(any(is_ink(d.get("fill"), (230, 200, 30)) for d in page.get_drawings())
-               for page in doc)
+    assert all(
+        any(is_ink(d.get("fill"), (230, 200, 30)) for d in page.get_drawings()) for page in doc
+    )
 
 
 def test_unknown_colour_paper_and_format_are_refused(tmp_path: Path) -> None:
@@ -192,8 +206,7 @@ def test_unknown_colour_paper_and_format_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"'B5'.*allowed: A4, A3, A2, letter, tabloid"):
         render_sheets(PatternKind.PATH, "red", GEOMETRY, "B5", tmp_path / "x.pdf")
     with pytest.raises(ValueError, match="allowed: pdf, svg"):
-        render_sheets(PatternKind.PATH, "red", GEOMETRY, "A3", tmp_path / "x.png",
-                      fmt="png")  # type: ignore[arg-type]
+        render_sheets(PatternKind.PATH, "red", GEOMETRY, "A3", tmp_path / "x.png", fmt="png")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="overlap_m"):
         plan_sheets(PatternKind.PATH, GEOMETRY, "A3", overlap_m=0.0)
     assert not list(tmp_path.iterdir())
@@ -203,23 +216,32 @@ def test_unknown_colour_paper_and_format_are_refused(tmp_path: Path) -> None:
 
 def _marks_on_page(page: Any) -> list[tuple[float, float]]:
     """Centres (page mm) of the alignment marks' small stroked circles (Ø 6 mm)."""
-    return [to_page_mm(page, (d["rect"].x0 + d["rect"].x1) / 2, (d["rect"].y0 + d["rect"].y1) / 2)
-            for d in page.get_drawings()
-            if d.get("fill") is None and d["items"][0][0] == "c"
-            and d["rect"].width * MM_PER_PT == pytest.approx(6.0, abs=0.1)]
+    return [
+        to_page_mm(page, (d["rect"].x0 + d["rect"].x1) / 2, (d["rect"].y0 + d["rect"].y1) / 2)
+        for d in page.get_drawings()
+        if d.get("fill") is None
+        and d["items"][0][0] == "c"
+        and d["rect"].width * MM_PER_PT == pytest.approx(6.0, abs=0.1)
+    ]
 
 
-@pytest.mark.parametrize(("kind", "colour", "paper"),
-                         [("home", "green", "A3"), ("destination", "blue", "A3"),
-                          ("path", "black", "A4")])
+@pytest.mark.parametrize(
+    ("kind", "colour", "paper"),
+    [("home", "green", "A3"), ("destination", "blue", "A3"), ("path", "black", "A4")],
+)
 def test_alignment_marks_sit_at_the_same_floor_points_on_both_sheets(
-    pdfs: dict[tuple[str, str, str], Path], kind: str, colour: str, paper: str,
+    pdfs: dict[tuple[str, str, str], Path],
+    kind: str,
+    colour: str,
+    paper: str,
 ) -> None:
     plan = plan_sheets(PatternKind(kind), GEOMETRY, paper)
     doc = pymupdf.open(pdfs[(kind, colour, paper)])
     assert doc.page_count == plan.n_sheets
-    floor = {i: {tuple(round(v, 5) for v in to_floor_m(plan, i, *m))
-                 for m in _marks_on_page(doc[i - 1])} for i in range(1, plan.n_sheets + 1)}
+    floor = {
+        i: {tuple(round(v, 5) for v in to_floor_m(plan, i, *m)) for m in _marks_on_page(doc[i - 1])}
+        for i in range(1, plan.n_sheets + 1)
+    }
     for j in plan.joints:
         expected = {tuple(round(v, 5) for v in m) for m in j.marks}
         assert len(expected) >= 2
@@ -229,11 +251,15 @@ def test_alignment_marks_sit_at_the_same_floor_points_on_both_sheets(
         assert all(math.dist(m, (x, y)) > r + 0.006 for m in j.marks for x, y, r in ink)
 
 
-@pytest.mark.parametrize(("kind", "colour", "paper"),
-                         [("home", "green", "A3"), ("destination", "blue", "A3"),
-                          ("path", "black", "A4")])
+@pytest.mark.parametrize(
+    ("kind", "colour", "paper"),
+    [("home", "green", "A3"), ("destination", "blue", "A3"), ("path", "black", "A4")],
+)
 def test_the_pieces_over_all_sheets_rebuild_every_circle(
-    pdfs: dict[tuple[str, str, str], Path], kind: str, colour: str, paper: str,
+    pdfs: dict[tuple[str, str, str], Path],
+    kind: str,
+    colour: str,
+    paper: str,
 ) -> None:
     """Rasterise each sheet, lay it on a floor canvas by its window, measure the union."""
     px_per_mm, dpi = 5, 127
@@ -256,8 +282,8 @@ def test_the_pieces_over_all_sheets_rebuild_every_circle(
         col, row = round(col_f), round(row_f)
         assert abs(col - col_f) < 1e-6
         assert abs(row - row_f) < 1e-6
-        sub = canvas[row:row + win.shape[0], col:col + win.shape[1]]
-        both = seen[row:row + win.shape[0], col:col + win.shape[1]]
+        sub = canvas[row : row + win.shape[0], col : col + win.shape[1]]
+        both = seen[row : row + win.shape[0], col : col + win.shape[1]]
         if both.any():  # where two sheets overlap, their ink agrees (bar antialiased edges)
             assert (sub ^ win)[both].mean() < 0.002
         sub |= win
@@ -266,8 +292,9 @@ def test_the_pieces_over_all_sheets_rebuild_every_circle(
     assert n - 1 == len(plan.circles)
     found = sorted((centroids[k][0], stats[k, cv2.CC_STAT_AREA]) for k in range(1, n))
     for c, (cx_px, area) in zip(sorted(plan.circles, key=lambda c: c.x_m), found, strict=True):
-        assert 2 * math.sqrt(area / math.pi) / px_per_mm == pytest.approx(c.diameter_m * 1000,
-                                                                           abs=0.5)
+        assert 2 * math.sqrt(area / math.pi) / px_per_mm == pytest.approx(
+            c.diameter_m * 1000, abs=0.5
+        )
         assert x0 * 1000 + cx_px / px_per_mm == pytest.approx(c.x_m * 1000, abs=0.5)
 
 
@@ -306,14 +333,19 @@ def test_grey_marks_and_labels_are_thin_grey_and_clear_of_ink(
             for block in page.get_text("dict")["blocks"]:
                 for line in block.get("lines", []):
                     for span in line["spans"]:
-                        r, g, b = (span["color"] >> 16) & 255, (span["color"] >> 8) & 255, \
-                            span["color"] & 255
+                        r, g, b = (
+                            (span["color"] >> 16) & 255,
+                            (span["color"] >> 8) & 255,
+                            span["color"] & 255,
+                        )
                         assert r == g == b
                         assert 80 < r < 220
                         assert span["size"] <= 7.5
                         texts.append(span["text"])
-                        (u0, v1), (u1, v0) = (to_page_mm(page, *span["bbox"][:2]),
-                                              to_page_mm(page, *span["bbox"][2:]))
+                        (u0, v1), (u1, v0) = (
+                            to_page_mm(page, *span["bbox"][:2]),
+                            to_page_mm(page, *span["bbox"][2:]),
+                        )
                         for p in sheet_places:  # no text box touches a disc
                             cu, cv = p.centre_mm
                             du = cu - min(max(cu, u0), u1)
@@ -335,19 +367,24 @@ def test_grey_marks_and_labels_are_thin_grey_and_clear_of_ink(
 
 def test_scale_bar_is_100_mm_with_10_mm_ticks(pdfs: dict[tuple[str, str, str], Path]) -> None:
     page = pymupdf.open(pdfs[("path", "red", "A3")])[0]
-    lines = [d["rect"] for d in page.get_drawings() if d.get("fill") is None
-             and len(d["items"]) == 1 and d["items"][0][0] == "l"]
+    lines = [
+        d["rect"]
+        for d in page.get_drawings()
+        if d.get("fill") is None and len(d["items"]) == 1 and d["items"][0][0] == "l"
+    ]
     bar = max((r for r in lines if r.height == 0), key=lambda r: r.width)
     assert bar.width * MM_PER_PT == pytest.approx(100.0, abs=0.05)
-    ticks = sorted(r.x0 for r in lines if r.width == 0 and r.y1 == pytest.approx(bar.y1)
-                   and bar.x0 - 0.01 <= r.x0 <= bar.x1 + 0.01)
+    ticks = sorted(
+        r.x0
+        for r in lines
+        if r.width == 0 and r.y1 == pytest.approx(bar.y1) and bar.x0 - 0.01 <= r.x0 <= bar.x1 + 0.01
+    )
     assert len(ticks) == 11
     assert np.diff(ticks) * MM_PER_PT == pytest.approx([10.0] * 10, abs=0.01)
 
 
 def test_svg_sheets_parse_and_say_their_size_in_mm(tmp_path: Path) -> None:
-    paths = render_sheets(PatternKind.HOME, "red", GEOMETRY, "A3", tmp_path / "home.svg",
-                          fmt="svg")
+    paths = render_sheets(PatternKind.HOME, "red", GEOMETRY, "A3", tmp_path / "home.svg", fmt="svg")
     assert [p.name for p in paths] == ["home-1.svg", "home-2.svg"]
     for p in paths:
         root = ET.parse(p).getroot()
@@ -356,7 +393,8 @@ def test_svg_sheets_parse_and_say_their_size_in_mm(tmp_path: Path) -> None:
         assert vb[2] * MM_PER_PT == pytest.approx(420.0, abs=0.01)
         assert vb[3] * MM_PER_PT == pytest.approx(297.0, abs=0.01)
         assert "#cd2328" in p.read_text(encoding="utf-8")  # ink (205, 35, 40)
-    (single,) = render_sheets(PatternKind.PATH, "red", GEOMETRY, "A3", tmp_path / "path.svg",
-                              fmt="svg")
+    (single,) = render_sheets(
+        PatternKind.PATH, "red", GEOMETRY, "A3", tmp_path / "path.svg", fmt="svg"
+    )
     assert single == tmp_path / "path.svg"
     assert single.exists()

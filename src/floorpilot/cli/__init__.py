@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from floorpilot.cli import calibrate_cmd, camera_cmd, config_cmd, patterns_cmd
+from floorpilot.cli import calibrate_cmd, camera_cmd, config_cmd, patterns_cmd, sim_cmd
 
 app = typer.Typer(
     name="floorpilot",
@@ -17,6 +17,7 @@ app.add_typer(config_cmd.app, name="config")
 app.add_typer(camera_cmd.app, name="camera")
 app.add_typer(patterns_cmd.app, name="patterns")
 app.add_typer(calibrate_cmd.app, name="calibrate")
+app.add_typer(sim_cmd.app, name="sim")
 
 
 def main() -> None:

@@ -38,9 +38,7 @@ app = typer.Typer(
 OutOpt = Annotated[
     Path, typer.Option("--output", "-o", help="Write the updated configuration here.")
 ]
-BoardOpt = Annotated[
-    str, typer.Option("--board", help="Inner corners COLSxROWS, e.g. 9x6.")
-]
+BoardOpt = Annotated[str, typer.Option("--board", help="Inner corners COLSxROWS, e.g. 9x6.")]
 SquareOpt = Annotated[
     float, typer.Option("--square-mm", help="Side of one board square, millimetres.")
 ]
@@ -209,9 +207,7 @@ def paper(
 
 @app.command("chessboard")
 def chessboard(
-    folder: Annotated[
-        Path, typer.Argument(help="Folder of images of the board.", file_okay=False)
-    ],
+    folder: Annotated[Path, typer.Argument(help="Folder of images of the board.", file_okay=False)],
     output: OutOpt,
     board: BoardOpt = "9x6",
     square_mm: SquareOpt = 25.0,
@@ -270,9 +266,7 @@ def mount(
     square_mm: SquareOpt = 25.0,
     config: ConfigOpt = None,
     sets: SetOpt = None,
-    no_pan: Annotated[
-        bool, typer.Option("--no-pan", help="Do not write camera.pan_deg.")
-    ] = False,
+    no_pan: Annotated[bool, typer.Option("--no-pan", help="Do not write camera.pan_deg.")] = False,
 ) -> None:
     """Lens height, tilt and pan from one image of a board on the floor (cv2.solvePnP)."""
     inner = parse_board(board)

@@ -147,6 +147,7 @@ def layout(
         table.add_column(col, justify="right" if col not in ("circle", "") else "left")
     for i, c in enumerate(placed.circles, start=1):
         ref = "reference" if c is placed.reference else ""
-        table.add_row(str(i), c.size.value, f"{c.x_m:.4f}", f"{c.y_m:.4f}",
-                      f"{c.diameter_m:.4f}", ref)
+        table.add_row(
+            str(i), c.size.value, f"{c.x_m:.4f}", f"{c.y_m:.4f}", f"{c.diameter_m:.4f}", ref
+        )
     console.print(table)

@@ -38,10 +38,23 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
-    "BoardDetection", "BoardStatus", "CalibrationError", "ImageFile", "IntrinsicsCalibration",
-    "LoadedImages", "MountCalibration", "SkipReason", "SkippedFile", "ViewError",
-    "board_object_points", "calibrate_intrinsics", "calibrate_intrinsics_folder",
-    "calibrate_mount", "find_chessboard", "load_images", "solve_mount",
+    "BoardDetection",
+    "BoardStatus",
+    "CalibrationError",
+    "ImageFile",
+    "IntrinsicsCalibration",
+    "LoadedImages",
+    "MountCalibration",
+    "SkipReason",
+    "SkippedFile",
+    "ViewError",
+    "board_object_points",
+    "calibrate_intrinsics",
+    "calibrate_intrinsics_folder",
+    "calibrate_mount",
+    "find_chessboard",
+    "load_images",
+    "solve_mount",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -198,9 +211,7 @@ def _grey(image: NDArray[Any]) -> NDArray[np.uint8] | None:
     return np.asarray(cv2.cvtColor(image, codes[image.shape[2]]), dtype=np.uint8)
 
 
-def find_chessboard(
-    image: NDArray[Any], board_inner: tuple[int, int] = (9, 6)
-) -> BoardDetection:
+def find_chessboard(image: NDArray[Any], board_inner: tuple[int, int] = (9, 6)) -> BoardDetection:
     """Find the (cols, rows) inner corners of a chessboard, refined to sub-pixel accuracy.
 
     The refinement window adapts to the board's size in the image (0.4 × the smallest
@@ -320,9 +331,16 @@ def calibrate_intrinsics(
         per_image.append(ViewError(label, _rms(proj.reshape(-1, 2), corners)))
     d0, d1, d2, d3, d4 = (float(x) for x in dist5)
     return IntrinsicsCalibration(
-        float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]), (d0, d1, d2, d3, d4),
-        rms_px=float(rms), n_images_used=len(used), per_image=tuple(per_image),
-        image_size_px=size, skipped=tuple(skipped),
+        float(k[0, 0]),
+        float(k[1, 1]),
+        float(k[0, 2]),
+        float(k[1, 2]),
+        (d0, d1, d2, d3, d4),
+        rms_px=float(rms),
+        n_images_used=len(used),
+        per_image=tuple(per_image),
+        image_size_px=size,
+        skipped=tuple(skipped),
     )
 
 
@@ -419,8 +437,12 @@ def solve_mount(
     level_down = np.cross(forward, level_right)
     roll = math.atan2(float(right @ level_down), float(right @ level_right))
     return MountCalibration(
-        height_m=float(cam[2]), tilt_rad=tilt, pan_rad=pan, roll_rad=roll,
-        camera_xy_m=(float(cam[0]), float(cam[1])), reprojection_rms_px=rms,
+        height_m=float(cam[2]),
+        tilt_rad=tilt,
+        pan_rad=pan,
+        roll_rad=roll,
+        camera_xy_m=(float(cam[0]), float(cam[1])),
+        reprojection_rms_px=rms,
     )
 
 

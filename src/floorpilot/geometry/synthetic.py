@@ -310,8 +310,14 @@ def render_board(
         return pts[:, 0], pts[:, 1]
 
     return _render(
-        board, to_board, width_px, height_px, supersample=supersample,
-        background=background, noise_sigma=noise_sigma, rng=rng,
+        board,
+        to_board,
+        width_px,
+        height_px,
+        supersample=supersample,
+        background=background,
+        noise_sigma=noise_sigma,
+        rng=rng,
     )
 
 
@@ -341,6 +347,12 @@ def render_floor_board(
         return -s * dx + c * dy, c * dx + s * dy
 
     return _render(
-        board, to_board, camera.width_px, camera.height_px, supersample=supersample,
-        background=background, noise_sigma=noise_sigma, rng=rng,
+        board,
+        to_board,
+        camera.width_px,
+        camera.height_px,
+        supersample=supersample,
+        background=background,
+        noise_sigma=noise_sigma,
+        rng=rng,
     )

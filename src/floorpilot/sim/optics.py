@@ -68,10 +68,10 @@ def lux_for_class(light: LightClass, rng: np.random.Generator) -> float:
 class CameraPhotometry:
     """Sensor and image-processing parameters of a cheap webcam (DCS-930L class)."""
 
-    electrons_per_lux: float = 20.0  # e⁻ from albedo 1 at 1 lux and the longest exposure
+    electrons_per_lux: float = 8.0  # e⁻ from albedo 1 at 1 lux and the longest exposure
     full_well_e: float = 6000.0  # e⁻ that map to white at gain 1
     read_noise_e: float = 4.0
-    max_gain: float = 8.0  # analogue gain limit (18 dB)
+    max_gain: float = 16.0  # analogue gain limit (24 dB)
     target_mean: float = 0.18  # auto-exposure target, linear
     vignetting: float = 0.35  # relative fall-off at the image corners
     flicker: float = 0.04  # relative amplitude of illuminance flicker
@@ -199,4 +199,4 @@ class PhotometricSensor:
         oy, ox = (int(v) for v in rng.integers(0, 4, size=2))
         small = blot[oy : oy + self.height_px // 16, ox : ox + self.width_px // 16]
         big = cv2.resize(small, (self.width_px, self.height_px), interpolation=cv2.INTER_LINEAR)
-        return cv2.scaleAdd(big, 0.5 * c * p.chroma_noise * strength * 4.0, out)
+        return cv2.scaleAdd(big, 0.5 * c * p.chroma_noise * strength, out)

@@ -54,6 +54,11 @@ class RenderOptions:
     jpeg_quality: int | None = None  # e.g. 70 for an IP camera; None: no compression
     photometry: CameraPhotometry = field(default_factory=CameraPhotometry)
 
+    @classmethod
+    def ip_camera(cls, **changes: Any) -> RenderOptions:
+        """A cheap IP webcam such as the paper's DCS-930L: soft optics and JPEG at 75."""
+        return replace(cls(defocus_px=0.6, jpeg_quality=75), **changes)
+
 
 class RenderedFrame:
     """One rendered frame: the BGR image, what the camera did, and the ground truth.
@@ -61,8 +66,9 @@ class RenderedFrame:
     The truth is computed on first access (it costs about as much as a floor warp) and then
     kept; it depends only on the site, the camera, the pose and the light."""
 
-    def __init__(self, image: U8, exposure: Exposure, site: Site, camera: CameraModel,
-                 pose: Pose, lux: float) -> None:
+    def __init__(
+        self, image: U8, exposure: Exposure, site: Site, camera: CameraModel, pose: Pose, lux: float
+    ) -> None:
         self.image = image
         self.exposure = exposure
         self._truth_args = (site, camera, pose, lux)
