@@ -212,7 +212,7 @@ class CameraModel:
         behind = ~(z > 1e-12)
         with np.errstate(divide="ignore", invalid="ignore"):
             x, y = cam[:, 0] / z, cam[:, 1] / z
-        xd, yd = _distort(x, y, self.distortion)
+        xd, yd = _distort(x, y, self.distortion) if self.has_distortion else (x, y)
         uv = np.column_stack([self.fx_px * xd + self.cx_px, self.fy_px * yd + self.cy_px])
         status = np.full(len(xy), ProjectionStatus.OK, dtype=np.int8)
         outside = ~self.in_image(uv)

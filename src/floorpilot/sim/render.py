@@ -43,7 +43,7 @@ _NEAR_M = 0.02  # near clipping distance in front of the lens
 class RenderOptions:
     """What the renderer simulates beyond geometry."""
 
-    texel_m: float = 0.002  # floor texture resolution
+    texel_m: float = 0.003  # floor texture resolution
     period_m: float = 4.0  # floor texture repeat
     light_texel_m: float = 0.02  # light map resolution
     sun_patches: int = 0  # window-light patches with specular glare
@@ -151,7 +151,7 @@ class Renderer:
             irr_low = cv2.remap(irr_low, *low, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         lw, lh = self.sensor.low_size
         metered = cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
-        scene_mean = float(np.mean(metered * metered * irr_low[..., None])) / 255.0**2
+        scene_mean = float(np.mean(cv2.multiply(metered, metered) * irr_low[..., None])) / 255**2
         exposure = self.sensor.expose(scene_mean, lux, rng)
         o = self.options
         image = self.sensor.capture(
@@ -258,12 +258,16 @@ class Renderer:
         ends = [*starts[1:], len(depth)]
         for k in np.flatnonzero(partly & (on_screen | ~in_front)):
             obj, a0, a1 = self.scene[k], starts[k], ends[k]
-            if in_front[k]:
-                _fill_coverage(albedo, uv[a0:a1], obj.bgr)
-            else:
+            poly = uv[a0:a1]
+            if not in_front[k]:
                 clipped = _clip_near(robot_xy[a0:a1], depth[a0:a1] - _NEAR_M)
-                if len(clipped) >= 3:
-                    _fill_coverage(albedo, cam.ground_to_pixel(clipped).uv_px, obj.bgr)
+                if len(clipped) < 3:
+                    continue
+                poly = cam.ground_to_pixel(clipped).uv_px
+            if obj.exact:
+                _fill_coverage(albedo, poly, obj.bgr)
+            else:  # sheets and clutter: OpenCV's anti-aliased fill (edges ±0.5 px) is plenty
+                _fill_aa(albedo, poly, obj.bgr)
 
 
 def _world_to_robot(xy_w: F64, pose: Pose) -> F64:
@@ -317,6 +321,15 @@ def _clip_near(poly_r: F64, depth: F64) -> F64:
         if (da > 0) != (db > 0):
             out.append(a + (b - a) * (da / (da - db)))
     return np.array(out).reshape(-1, 2)
+
+
+def _fill_aa(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
+    """Fill a polygon with OpenCV's anti-aliased edges, straight into `albedo`."""
+    if not np.all(np.isfinite(uv)):
+        return
+    shift = 4
+    pts = np.round(np.clip(uv, -(2.0**20), 2.0**20) * (1 << shift)).astype(np.int32)
+    cv2.fillPoly(albedo, [pts.reshape(-1, 1, 2)], bgr, cv2.LINE_AA, shift)
 
 
 def _fill_coverage(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:

@@ -32,6 +32,7 @@ class SceneObject:
     polygon_m: F64
     bgr: tuple[int, int, int]
     label: str
+    exact: bool = False  # measured by the vision (pattern circles): exact area coverage
 
 
 def circle_polygon(x_m: float, y_m: float, radius_m: float, n: int = _CIRCLE_VERTICES) -> F64:
@@ -109,7 +110,9 @@ def build_scene(
         ink = site.geometry.colours[layout.colour].ink_rgb
         bgr = _ink(ink, rng)
         for circle in layout.circles:
-            objects.append(SceneObject(_circle(circle), bgr, _label(layout.kind, circle)))
+            objects.append(
+                SceneObject(_circle(circle), bgr, _label(layout.kind, circle), exact=True)
+            )
     return tuple(objects)
 
 
