@@ -130,9 +130,12 @@ def test_ink_saturation_falls_and_noise_rises_with_light():
         hsv = cv2.cvtColor(patch, cv2.COLOR_BGR2HSV)
         sats.append(float(np.median(hsv[..., 1])))
         noises.append(float(np.std(patch.astype(np.float32)[..., 2])))
-    assert sats == sorted(sats, reverse=True), sats
-    assert sats[0] - sats[-1] > 40
-    assert noises[-1] > 1.5 * noises[0], noises
+    # full, bright, medium: auto-exposure holds the picture; then gain takes over
+    assert max(sats[:3]) - min(sats[:3]) < 8, sats
+    assert sats[3] < min(sats[:3]) - 3, sats
+    assert sats[4] < sats[3] - 20, sats
+    assert noises[3] > 1.3 * max(noises[:3]), noises
+    assert noises[4] > 2 * noises[3], noises
 
 
 def test_ground_truth_visibility():

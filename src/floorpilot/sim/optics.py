@@ -106,9 +106,9 @@ class PhotometricSensor:
     ) -> None:
         self.params = params
         self.width_px, self.height_px = width_px, height_px
-        self._pad = 48
-        shape = (2, height_px + self._pad, width_px + self._pad, 3)
-        self._bank = rng.standard_normal(shape, dtype=np.float32)
+        # A flat bank of normals: each frame takes a contiguous window at a random offset.
+        self._frame_size = height_px * width_px * 3
+        self._bank = rng.standard_normal(2 * self._frame_size, dtype=np.float32)
         small = (height_px // 16 + 4, width_px // 16 + 4, 3)
         self._chroma_bank = rng.standard_normal((8, *small), dtype=np.float32)
         self._chroma_bank -= self._chroma_bank.mean(axis=3, keepdims=True)  # colour only
@@ -120,6 +120,13 @@ class PhotometricSensor:
             ((lw - 1) / 2) ** 2 + ((lh - 1) / 2) ** 2
         )
         self.vignette_low = (1 - params.vignetting * r2).astype(np.float32)
+        # Work buffers, reused every frame: allocating (and page-faulting) fresh full-frame
+        # float arrays costs as much as the arithmetic itself.
+        full = (height_px, width_px, 3)
+        self._buffers: dict[str, F32] = {
+            name: np.empty(full, np.float32) for name in ("gain", "out", "blur", "sigma", "noise")
+        }
+        self._buffers["clean"] = np.empty(full, np.uint8)
 
     @property
     def low_size(self) -> tuple[int, int]:
@@ -128,7 +135,10 @@ class PhotometricSensor:
 
     @property
     def nbytes(self) -> int:
-        return int(self._bank.nbytes + self._chroma_bank.nbytes + self.vignette_low.nbytes)
+        buffers = sum(b.nbytes for b in self._buffers.values())
+        return int(
+            self._bank.nbytes + self._chroma_bank.nbytes + self.vignette_low.nbytes + buffers
+        )
 
     def expose(self, scene_mean: float, lux: float, rng: np.random.Generator) -> Exposure:
         """Auto-exposure for a scene whose mean albedo·irradiance is `scene_mean`."""
@@ -164,22 +174,25 @@ class PhotometricSensor:
         gain_low = cv2.merge(
             [root * np.float32(c * math.sqrt(w) / 255.0) for w in self.white_balance]
         )
-        gain = cv2.resize(gain_low, (self.width_px, self.height_px), interpolation=cv2.INTER_LINEAR)
-        out = cv2.multiply(sqrt_albedo, gain)
+        b = self._buffers
+        cv2.resize(
+            gain_low, (self.width_px, self.height_px), dst=b["gain"], interpolation=cv2.INTER_LINEAR
+        )
+        out = cv2.multiply(sqrt_albedo, b["gain"], dst=b["out"])
         defocus, streak = blur
         if defocus > 0:
-            out = cv2.GaussianBlur(out, (0, 0), defocus)
+            out = cv2.GaussianBlur(out, (0, 0), defocus, dst=b["blur"])
         if streak >= 2:
-            out = cv2.blur(out, (streak, 1))
+            out = cv2.blur(out, (streak, 1), dst=b["out"] if out is b["blur"] else b["blur"])
         strength = (exposure.gain - 1) / max(p.max_gain - 1, 1e-9)
         if strength > 0:
             out = self._chroma_faults(out, c, strength, rng)
-        clean = cv2.convertScaleAbs(out)
-        sigma = cv2.LUT(clean, self._sigma_table(c))
-        k = int(rng.integers(2))
-        dy, dx = (int(v) for v in rng.integers(0, self._pad, size=2))
-        z = self._bank[k, dy : dy + self.height_px, dx : dx + self.width_px]
-        return cv2.add(out, cv2.multiply(z, sigma), dtype=cv2.CV_8U)  # saturates to 0–255
+        clean = cv2.convertScaleAbs(out, dst=b["clean"])
+        sigma = cv2.LUT(clean, self._sigma_table(c), dst=b["sigma"])
+        offset = int(rng.integers(0, self._frame_size))
+        z = self._bank[offset : offset + self._frame_size].reshape(self.height_px, self.width_px, 3)
+        noise = cv2.multiply(z, sigma, dst=b["noise"])
+        return cv2.add(out, noise, dtype=cv2.CV_8U)  # saturates to 0–255; a new frame
 
     def _sigma_table(self, c: float) -> F32:
         """σ of the encoded output for each clean output value (shot + read noise)."""

@@ -115,6 +115,8 @@ class Renderer:
             _distortion_maps(camera, self.sensor.low_size) if camera.has_distortion else None
         )
         self._has_glare = bool(np.any(self.light_map[..., 1] > 0))
+        self._albedo = np.empty((camera.height_px, camera.width_px, 3), np.uint8)
+        self._sqrt_albedo = np.empty((camera.height_px, camera.width_px, 3), np.float32)
 
     @property
     def nbytes(self) -> int:
@@ -131,7 +133,8 @@ class Renderer:
         self._draw_scene(albedo, cam, pose)
         light = self._light(h_img_from_world)
         irr_low: F32 = np.ascontiguousarray(light[..., 0])
-        sqrt_albedo: F32 = albedo.astype(np.float32)  # sRGB DN = 255·√(linear albedo), γ = 2
+        sqrt_albedo: F32 = self._sqrt_albedo  # sRGB DN = 255·√(linear albedo), γ = 2
+        np.copyto(sqrt_albedo, albedo, casting="unsafe")
         spec_low = light[..., 1]
         if self._has_glare and float(spec_low.max()) > 0:  # sun glare: white light added
             glare = cv2.resize(
@@ -175,7 +178,7 @@ class Renderer:
         world_from_img = np.asarray(np.linalg.inv(h_img_from_world), dtype=np.float64)
         tex = self.texture
         levels = _row_levels(world_from_img, cam, tex.texel_m, len(tex.levels))
-        out = np.empty((h, w, 3), np.uint8)
+        out = self._albedo  # reused every frame (see PhotometricSensor's buffers)
         start = 0
         for end in [*(np.flatnonzero(np.diff(levels)) + 1).tolist(), h]:
             level = int(levels[start])
