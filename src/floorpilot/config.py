@@ -215,7 +215,7 @@ class DetectorConfig(_Model):
         0.15, gt=0, lt=1, description="equation (17) tolerance: |m1+n1 − m2−n2| / major axis"
     )
     spacing_tolerance: float = Field(
-        0.3, gt=0, lt=1, description="metric grouping: accepted relative error of pattern spacing"
+        0.2, gt=0, lt=1, description="metric grouping: accepted relative error of pattern spacing"
     )
 
 

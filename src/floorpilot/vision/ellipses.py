@@ -1,0 +1,163 @@
+"""Step 2 (ix): is a blob the image of a floor circle? And where is that circle's centre?
+
+* `eq17_residual` — the paper's test: for two boundary points P1, P2 and the foci M, N of the
+  blob's ellipse, m1 + n1 = m2 + n2 (equation 17), as a fraction of the major axis.
+* `ellipse_overlap` — floorpilot's shape test: intersection over union of the blob with its
+  ellipse of equal moments; robust to noise and JPEG, and it rejects tape, boxes and blotches
+  that eq. (17) lets through.
+* `fit_floor_circle` — perspective-correct centre: the blob's rim (its moment ellipse, or
+  for a circle cut by the image edge the contour points inside the image) back-projected to
+  the floor and fitted with a circle. The centroid of an imaged circle is not the image of
+  its centre; the fitted centre is, and the fitted radius tells small from large.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.vision.blobs import BlobCandidate
+from floorpilot.vision.result import Blob
+
+__all__ = [
+    "FloorCircle",
+    "ellipse_overlap",
+    "ellipse_points_px",
+    "eq17_residual",
+    "fit_circle",
+    "fit_circles",
+    "fit_floor_circle",
+]
+
+F64 = NDArray[np.float64]
+
+
+def ellipse_points_px(blob: Blob, n: int = 24) -> F64:
+    """`n` points on the blob's moment ellipse, (n, 2) pixels."""
+    t = np.linspace(0.0, math.tau, n, endpoint=False)
+    a, b = blob.axes_px[0] / 2, blob.axes_px[1] / 2
+    ca, sa = math.cos(blob.angle_rad), math.sin(blob.angle_rad)
+    x, y = a * np.cos(t), b * np.sin(t)
+    return np.column_stack(
+        [blob.centroid_px[0] + ca * x - sa * y, blob.centroid_px[1] + sa * x + ca * y]
+    )
+
+
+def eq17_residual(candidate: BlobCandidate) -> float:
+    """|(m1 + n1) − (m2 + n2)| / major axis for the topmost and rightmost contour points."""
+    blob = candidate.blob
+    a, b = blob.axes_px[0] / 2, blob.axes_px[1] / 2
+    c = math.sqrt(max(a * a - b * b, 0.0))
+    cu, cv = blob.centroid_px
+    du, dv = c * math.cos(blob.angle_rad), c * math.sin(blob.angle_rad)
+    foci = np.array([[cu - du, cv - dv], [cu + du, cv + dv]])
+    pts = candidate.contour_px
+    p1 = pts[np.argmin(pts[:, 1])]
+    p2 = pts[np.argmax(pts[:, 0])]
+
+    def total(p: F64) -> float:
+        return float(np.hypot(*(p - foci[0])) + np.hypot(*(p - foci[1])))
+
+    return abs(total(p1) - total(p2)) / max(2 * a, 1e-9)
+
+
+def ellipse_overlap(candidate: BlobCandidate, *, max_side_px: int = 48) -> float:
+    """Intersection over union of the blob's filled mask and its moment ellipse (computed on
+    a copy reduced to at most `max_side_px` on a side: the ratio does not need more)."""
+    blob = candidate.blob
+    mask = candidate.mask
+    u0, v0 = blob.bbox_px[0], blob.bbox_px[1]
+    scale = min(1.0, max_side_px / max(mask.shape))
+    if scale < 1.0:
+        size = (max(1, round(mask.shape[1] * scale)), max(1, round(mask.shape[0] * scale)))
+        mask = cv2.resize(mask, size, interpolation=cv2.INTER_NEAREST)
+    pad = 2
+    filled = cv2.copyMakeBorder(mask, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
+    canvas = np.zeros_like(filled)
+    cx = ((blob.centroid_px[0] - u0 + 0.5) * scale - 0.5 + pad) * 16
+    cy = ((blob.centroid_px[1] - v0 + 0.5) * scale - 0.5 + pad) * 16
+    axes = (round(blob.axes_px[0] / 2 * scale * 16), round(blob.axes_px[1] / 2 * scale * 16))
+    cv2.ellipse(
+        canvas,
+        (round(cx), round(cy)),
+        axes,
+        math.degrees(blob.angle_rad),
+        0,
+        360,
+        1,
+        -1,
+        cv2.LINE_8,
+        4,
+    )
+    inter = cv2.countNonZero(cv2.bitwise_and(canvas, filled))
+    union = cv2.countNonZero(cv2.bitwise_or(canvas, filled))
+    return inter / union if union else 0.0
+
+
+def fit_circle(points: F64) -> tuple[tuple[float, float], float, float]:
+    """Least-squares (Kåsa) circle through (N ≥ 3, 2) points: centre, radius, rms residual."""
+    x, y = points[:, 0], points[:, 1]
+    mx, my = float(x.mean()), float(y.mean())
+    u, v = x - mx, y - my
+    a = np.column_stack([u, v, np.ones_like(u)])
+    rhs = u * u + v * v
+    sol, *_ = np.linalg.lstsq(a, rhs, rcond=None)
+    cx, cy = sol[0] / 2, sol[1] / 2
+    r = math.sqrt(max(sol[2] + cx * cx + cy * cy, 0.0))
+    residual = float(np.sqrt(np.mean((np.hypot(u - cx, v - cy) - r) ** 2)))
+    return (float(cx + mx), float(cy + my)), r, residual
+
+
+def fit_circles(points: F64) -> tuple[F64, F64, F64]:
+    """Kåsa fits of many circles at once: `points` (M, N, 2) → centres (M, 2), radii (M,),
+    rms residuals (M,). Rows with non-finite points give NaN."""
+    mean = points.mean(axis=1, keepdims=True)
+    u, v = (points - mean)[..., 0], (points - mean)[..., 1]
+    suu, svv, suv = (u * u).mean(1), (v * v).mean(1), (u * v).mean(1)
+    b1 = 0.5 * ((u**3).mean(1) + (u * v * v).mean(1))
+    b2 = 0.5 * ((v**3).mean(1) + (v * u * u).mean(1))
+    det = suu * svv - suv * suv
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uc = (b1 * svv - b2 * suv) / det
+        vc = (b2 * suu - b1 * suv) / det
+    r = np.sqrt(uc * uc + vc * vc + suu + svv)
+    dist = np.hypot(u - uc[:, None], v - vc[:, None])
+    residual = np.sqrt(((dist - r[:, None]) ** 2).mean(1))
+    centres = np.column_stack([uc, vc]) + mean[:, 0, :]
+    return centres, r, residual
+
+
+@dataclass(frozen=True)
+class FloorCircle:
+    centre_m: tuple[float, float]
+    radius_m: float
+    residual_m: float
+    arc_fraction: float  # how much of the rim was used (1 for a whole ellipse)
+
+
+def fit_floor_circle(candidate: BlobCandidate, camera: CameraModel) -> FloorCircle | None:
+    """The floor circle whose image the blob is; None when its rim does not reach the floor."""
+    blob = candidate.blob
+    if not blob.touches_edge:
+        rim = ellipse_points_px(blob)
+        arc = 1.0
+    else:  # cut by the image edge: the contour points that are real rim, not image border
+        pts = candidate.contour_px
+        w, h = camera.width_px, camera.height_px
+        inside = (pts[:, 0] > 0) & (pts[:, 1] > 0) & (pts[:, 0] < w - 1) & (pts[:, 1] < h - 1)
+        rim = pts[inside]
+        if len(rim) < 8:
+            return None
+        step = max(1, len(rim) // 48)
+        rim = rim[::step]
+        arc = float(np.count_nonzero(inside)) / max(len(pts), 1)
+    ground = camera.pixel_to_ground(rim)
+    if not np.all(np.isfinite(ground.xy_m)):
+        return None
+    centre, r, residual = fit_circle(ground.xy_m)
+    return FloorCircle(centre, r, residual, arc)

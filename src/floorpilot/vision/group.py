@@ -1,0 +1,197 @@
+"""Step 3 (i)–(v): group circles into patterns and recognise path, home and destination.
+
+Two ways, one per `detector.mode`:
+
+* `group_metric` (floorpilot): circles carry their floor centre and radius class; a path
+  pattern is a small and a large circle one pattern spacing apart on the floor, home is
+  small–large–small and destination large–small–large in line at that spacing. Every
+  possible grouping is scored and the best consistent set is kept (triples before pairs, no
+  circle in two patterns), so a home is never also read as a path pattern. A pair whose
+  would-be third circle falls outside the image may be a cut-off home or destination: its
+  score is halved. Direction is decided on the floor: outbound when the small circle is
+  nearer than the large one.
+* `group_paper` (paper): pixel thresholds Dp_max = V_R/n, LD_max = H_R/n between centroids,
+  the size-difference test R_m = M_L − M_S ≥ R·M_L on major axes, home/destination as two
+  pairs sharing a circle, and the image-row forward test (the small circle lower in the
+  image is nearer: outbound).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from floorpilot.config import DetectorConfig, PatternsConfig
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.geometry.measures import Travel
+from floorpilot.patterns.layout import CircleSize, PatternKind
+from floorpilot.vision.result import Blob, GroupRejection, RejectedGroup
+
+__all__ = ["Grouping", "Ring", "group_metric", "group_paper"]
+
+
+@dataclass(frozen=True)
+class Ring:
+    """A circle candidate: its blob, floor centre and radius, and (metric mode) size class."""
+
+    blob: Blob
+    ground_m: tuple[float, float]
+    radius_m: float
+    size: CircleSize | None
+    fit: float  # 0–1
+
+
+@dataclass(frozen=True)
+class Grouping:
+    """A recognised pattern before measures: kind, its rings tail to head, direction, score."""
+
+    kind: PatternKind
+    colour: str
+    rings: tuple[Ring, ...]
+    direction: Travel | None
+    score: float
+
+
+def _dist(a: Ring, b: Ring) -> float:
+    return math.hypot(a.ground_m[0] - b.ground_m[0], a.ground_m[1] - b.ground_m[1])
+
+
+def _range(r: Ring) -> float:
+    return math.hypot(*r.ground_m)
+
+
+def _spacing_score(d: float, spacing: float, tol: float) -> float:
+    return math.exp(-(((d - spacing) / (tol * spacing)) ** 2))
+
+
+def _third_in_view(a: Ring, b: Ring, camera: CameraModel) -> bool:
+    """Would the circle continuing the line a → b (one spacing beyond b) be in the image?"""
+    x = 2 * b.ground_m[0] - a.ground_m[0]
+    y = 2 * b.ground_m[1] - a.ground_m[1]
+    return bool(camera.ground_to_pixel([x, y]).valid[0])
+
+
+def group_metric(
+    rings: list[Ring], patterns: PatternsConfig, detector: DetectorConfig, camera: CameraModel
+) -> tuple[list[Grouping], list[RejectedGroup]]:
+    """Metric grouping of one colour's rings (all of `rings` share a colour)."""
+    if not rings:
+        return [], []
+    colour = rings[0].blob.colour
+    sp, tol = patterns.spacing_m, detector.spacing_tolerance
+    small = [r for r in rings if r.size is CircleSize.SMALL]
+    large = [r for r in rings if r.size is CircleSize.LARGE]
+    cands: list[tuple[int, float, Grouping]] = []
+    rejected: list[RejectedGroup] = []
+
+    def reject(members: tuple[Ring, ...], reason: GroupRejection) -> None:
+        rejected.append(RejectedGroup(colour, tuple(m.blob.centroid_px for m in members), reason))
+
+    def near(d: float) -> bool:
+        return abs(d - sp) <= tol * sp
+
+    for middle, ends, kind in (
+        (large, small, PatternKind.HOME),
+        (small, large, PatternKind.DESTINATION),
+    ):
+        for m in middle:
+            partners = [e for e in ends if near(_dist(e, m))]
+            for a, b in itertools.combinations(partners, 2):
+                va = np.subtract(a.ground_m, m.ground_m)
+                vb = np.subtract(b.ground_m, m.ground_m)
+                cos = float(np.dot(va, vb) / (np.linalg.norm(va) * np.linalg.norm(vb)))
+                if cos > -0.94:
+                    reject((a, m, b), GroupRejection.NOT_IN_LINE)
+                    continue
+                s = (
+                    _spacing_score(_dist(a, m), sp, tol)
+                    * _spacing_score(_dist(b, m), sp, tol)
+                    * a.fit
+                    * m.fit
+                    * b.fit
+                ) ** (1 / 3)
+                tail, head = (a, b) if _range(a) <= _range(b) else (b, a)
+                cands.append((3, s, Grouping(kind, colour, (tail, m, head), None, s)))
+    for s_ring, l_ring in itertools.product(small, large):
+        d = _dist(s_ring, l_ring)
+        if not near(d):
+            if abs(d - sp) <= 2 * tol * sp:
+                reject((s_ring, l_ring), GroupRejection.SPACING)
+            continue
+        score = (_spacing_score(d, sp, tol) * s_ring.fit * l_ring.fit) ** 0.5
+        if not (_third_in_view(s_ring, l_ring, camera) and _third_in_view(l_ring, s_ring, camera)):
+            score *= 0.5  # could be a home or destination whose third circle is out of view
+        direction = Travel.OUTBOUND if _range(s_ring) < _range(l_ring) else Travel.INBOUND
+        cands.append(
+            (2, score, Grouping(PatternKind.PATH, colour, (s_ring, l_ring), direction, score))
+        )
+    for a, b in itertools.combinations(rings, 2):  # same sizes at pattern spacing
+        if a.size is b.size and near(_dist(a, b)):
+            reject((a, b), GroupRejection.SIZES)
+    return _select(cands, rejected)
+
+
+def _select(
+    cands: list[tuple[int, float, Grouping]], rejected: list[RejectedGroup]
+) -> tuple[list[Grouping], list[RejectedGroup]]:
+    """Best consistent set: larger groupings first, then by score; no ring used twice."""
+    used: set[int] = set()
+    chosen: list[Grouping] = []
+    for _, _, g in sorted(cands, key=lambda c: (c[0], c[1]), reverse=True):
+        ids = {id(r) for r in g.rings}
+        if ids & used:
+            rejected.append(
+                RejectedGroup(
+                    g.colour, tuple(r.blob.centroid_px for r in g.rings), GroupRejection.CONFLICT
+                )
+            )
+            continue
+        used |= ids
+        chosen.append(g)
+    return chosen, rejected
+
+
+def group_paper(
+    rings: list[Ring], detector: DetectorConfig, image_size_px: tuple[int, int]
+) -> tuple[list[Grouping], list[RejectedGroup]]:
+    """The paper's Step 3 on one colour's rings, in pixel space."""
+    if not rings:
+        return [], []
+    colour = rings[0].blob.colour
+    width, height = image_size_px
+    dp_max, ld_max = height / detector.n_max_pairs, width / detector.n_max_pairs
+    pairs: list[tuple[Ring, Ring]] = []  # (small, large)
+    rejected: list[RejectedGroup] = []
+    for a, b in itertools.combinations(rings, 2):
+        (ua, va), (ub, vb) = a.blob.centroid_px, b.blob.centroid_px
+        if abs(va - vb) >= dp_max or abs(ua - ub) >= ld_max:
+            continue
+        s, lg = (a, b) if a.blob.axes_px[0] < b.blob.axes_px[0] else (b, a)
+        m_l, m_s = lg.blob.axes_px[0], s.blob.axes_px[0]
+        if m_l - m_s < detector.r_ratio * m_l:  # Step 3 (iii): similar sizes removed
+            rejected.append(
+                RejectedGroup(
+                    colour, (s.blob.centroid_px, lg.blob.centroid_px), GroupRejection.SIZES
+                )
+            )
+            continue
+        pairs.append((s, lg))
+    cands: list[tuple[int, float, Grouping]] = []
+    for p, q in itertools.combinations(pairs, 2):  # Step 3 (iv): two pairs share a circle
+        if p[0] is q[0]:  # shared small: large–small–large
+            ends = sorted((p[1], q[1]), key=lambda r: -r.blob.centroid_px[1])
+            rings3 = (ends[0], p[0], ends[1])
+            cands.append((3, 1.0, Grouping(PatternKind.DESTINATION, colour, rings3, None, 1.0)))
+        elif p[1] is q[1]:  # shared large: small–large–small
+            ends = sorted((p[0], q[0]), key=lambda r: -r.blob.centroid_px[1])
+            rings3 = (ends[0], p[1], ends[1])
+            cands.append((3, 1.0, Grouping(PatternKind.HOME, colour, rings3, None, 1.0)))
+    for s, lg in pairs:  # Step 3 (v): the image-row forward test
+        direction = (
+            Travel.OUTBOUND if lg.blob.centroid_px[1] < s.blob.centroid_px[1] else (Travel.INBOUND)
+        )
+        cands.append((2, 1.0, Grouping(PatternKind.PATH, colour, (s, lg), direction, 1.0)))
+    return _select(cands, rejected)

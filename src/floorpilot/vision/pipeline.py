@@ -1,0 +1,453 @@
+"""`detect(frame, config)`: the whole per-frame pipeline, and tracking between frames.
+
+floorpilot mode works coarse to fine so that the full frame is touched only twice (one
+2× reduction, one small HSV pass): candidate regions are found on the half-resolution frame
+with lenient thresholds, then each region is segmented, measured and tested at full
+resolution. With `previous`, only the regions around the previous frame's circles are
+searched first (the WhyCon idea); when that does not find every previous pattern, the full
+frame is searched. paper mode runs the published pipeline on the full frame.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import CameraConfig, Config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import CircleSize
+from floorpilot.vision.blobs import BlobCandidate, find_blobs
+from floorpilot.vision.check import check_frame
+from floorpilot.vision.ellipses import (
+    ellipse_overlap,
+    ellipse_points_px,
+    eq17_residual,
+    fit_circles,
+    fit_floor_circle,
+)
+from floorpilot.vision.group import Grouping, Ring, group_metric, group_paper
+from floorpilot.vision.measure import measure_grouping
+from floorpilot.vision.result import (
+    Blob,
+    BlobRejection,
+    FrameIssue,
+    FrameResult,
+    RejectedBlob,
+    RejectedGroup,
+)
+from floorpilot.vision.segment import (
+    Thresholds,
+    adaptive_thresholds,
+    close_mask,
+    colour_mask,
+    label_image,
+    paper_thresholds,
+    thresholds_from,
+    to_hsv,
+)
+
+__all__ = ["detect"]
+
+Image = NDArray[Any]
+Box = tuple[int, int, int, int]  # u0, v0, u1, v1 inclusive
+
+
+@functools.lru_cache(maxsize=16)
+def _camera(cfg: CameraConfig, model: str, size_px: tuple[int, int]) -> CameraModel:
+    """The camera model for frames of `size_px`, scaled from the configured resolution."""
+    cam = CameraModel.from_config(cfg.model_copy(update={"model": model}))
+    w, h = size_px
+    if (w, h) == (cam.width_px, cam.height_px):
+        return cam
+    sx, sy = w / cam.width_px, h / cam.height_px
+    return replace(
+        cam,
+        width_px=w,
+        height_px=h,
+        fx_px=cam.fx_px * sx,
+        fy_px=cam.fy_px * sy,
+        cx_px=(cam.cx_px + 0.5) * sx - 0.5,
+        cy_px=(cam.cy_px + 0.5) * sy - 0.5,
+    )
+
+
+def detect(
+    frame: Any,
+    config: Config,
+    *,
+    previous: FrameResult | None = None,
+    colours: Sequence[str] | None = None,
+    image: str | None = None,
+) -> FrameResult:
+    """Every pattern in `frame` (BGR uint8), measured on the floor. Never raises on a bad
+    frame: the result then has no patterns and `issue` says why.
+
+    `previous`: the last frame's result, to search around its patterns first (tracking).
+    `colours`: only these configured colours (default all), e.g. the route being followed.
+    `image`: a name recorded in the result."""
+    t0 = time.perf_counter()
+    if colours is not None:
+        config = _restrict_colours(config, tuple(colours))
+    det = config.detector
+    issue = check_frame(frame)
+    if issue is not FrameIssue.NONE:
+        shape = getattr(frame, "shape", (0, 0))
+        h = int(shape[0]) if len(shape) > 0 else 0
+        w = int(shape[1]) if len(shape) > 1 else 0
+        return FrameResult(
+            w, h, det.mode, issue=issue, image=image, time_ms=1e3 * (time.perf_counter() - t0)
+        )
+    h, w = frame.shape[:2]
+    if det.mode == "paper":
+        camera = _camera(config.camera, "paper", (w, h))
+        result = _detect_paper(frame, config, camera)
+    else:
+        camera = _camera(config.camera, config.camera.model, (w, h))
+        tracked = None
+        if previous is not None and previous.patterns and previous.issue is FrameIssue.NONE:
+            tracked = _detect_tracked(frame, config, camera, previous)
+        result = tracked if tracked is not None else _detect_floorpilot(frame, config, camera, None)
+    return replace(result, image=image, time_ms=1e3 * (time.perf_counter() - t0))
+
+
+@functools.lru_cache(maxsize=32)
+def _restricted(config: Config, colours: tuple[str, ...]) -> Config:
+    unknown = [c for c in colours if c not in config.patterns.colours]
+    if unknown:
+        allowed = ", ".join(config.patterns.colours)
+        raise ValueError(f"colours: {unknown[0]!r} is not configured; allowed: {allowed}")
+    kept = {c: config.patterns.colours[c] for c in colours}
+    patterns = config.patterns.model_copy(update={"colours": kept})
+    return config.model_copy(update={"patterns": patterns})
+
+
+def _restrict_colours(config: Config, colours: tuple[str, ...]) -> Config:
+    try:
+        return _restricted(config, colours)
+    except TypeError:  # an unhashable config (a mutable colour map): no caching
+        return _restricted.__wrapped__(config, colours)
+
+
+# ---- floorpilot mode ------------------------------------------------------------------------
+
+
+def _coarse_thresholds(thr: Thresholds, config: Config) -> Thresholds:
+    """Lenient thresholds for the half-resolution search: thin far circles are diluted."""
+    colours = config.patterns.colours
+    values = [c.segment_by == "value" for c in colours.values()]
+    s_min = [0 if v else int(s * 0.6) for v, s in zip(values, thr.s_min, strict=True)]
+    gates = [
+        min(255, int(g * 1.6) + 10) if v else 0 for v, g in zip(values, thr.v_gate, strict=True)
+    ]
+    return thresholds_from(colours, s_min, gates)
+
+
+def _expected_width_px(uv: NDArray[np.float64], camera: CameraModel) -> NDArray[np.float64]:
+    """Pixels per metre of floor seen side-on at each pixel (NaN above the horizon)."""
+    ground = camera.pixel_to_ground(uv).xy_m
+    rng = np.sqrt(ground[:, 0] ** 2 + ground[:, 1] ** 2 + camera.height_m**2)
+    return np.asarray(camera.fx_px / rng, dtype=np.float64)
+
+
+def _coarse_boxes(
+    frame: Image, config: Config, camera: CameraModel
+) -> tuple[dict[str, list[Box]], Thresholds]:
+    """Half-resolution search for regions worth a full-resolution look, per colour. A region
+    is kept when its width could be a pattern circle's at its place in the image."""
+    small = cv2.resize(frame, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
+    hsv = to_hsv(small)
+    thr = adaptive_thresholds(hsv[::2, ::2], config.patterns.colours)
+    coarse = _coarse_thresholds(thr, config)
+    labels = label_image(hsv, coarse)
+    h, w = frame.shape[:2]
+    p = config.patterns
+    min_area = max(2, config.detector.t_min_area_px // 8)
+    boxes: dict[str, list[Box]] = {}
+    for name in thr.names:
+        mask = colour_mask(labels, coarse.bit(name))
+        n, _, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
+            mask, 8, cv2.CV_32S, cv2.CCL_GRANA
+        )
+        keep = np.flatnonzero(stats[1:n, 4] >= min_area) + 1
+        if len(keep) == 0:
+            continue
+        per_m = _expected_width_px(np.asarray(2 * centroids[keep] + 0.5, np.float64), camera)
+        width = 2.0 * stats[keep, 2]
+        ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
+            width <= 1.9 * p.large_diameter_m * per_m + 6
+        )
+        found = []
+        for i in keep[ok]:
+            x, y, bw, bh, _ = (int(v) for v in stats[i])
+            pad = 3 + max(bw, bh) // 8
+            found.append(
+                (
+                    max(0, 2 * (x - pad)),
+                    max(0, 2 * (y - pad)),
+                    min(w - 1, 2 * (x + bw + pad)),
+                    min(h - 1, 2 * (y + bh + pad)),
+                )
+            )
+        if found:
+            boxes[name] = _merge_boxes(found)
+    return boxes, thr
+
+
+def _merge_boxes(boxes: list[Box]) -> list[Box]:
+    """Union of overlapping boxes, so no pixel is searched twice for one colour."""
+    merged = sorted(boxes)
+    changed = True
+    while changed:
+        changed = False
+        out: list[Box] = []
+        for b in merged:
+            for i, o in enumerate(out):
+                if b[0] <= o[2] and o[0] <= b[2] and b[1] <= o[3] and o[1] <= b[3]:
+                    out[i] = (min(b[0], o[0]), min(b[1], o[1]), max(b[2], o[2]), max(b[3], o[3]))
+                    changed = True
+                    break
+            else:
+                out.append(b)
+        merged = out
+    return merged
+
+
+def _refine(
+    frame: Image, boxes: dict[str, list[Box]], thr: Thresholds, config: Config
+) -> tuple[dict[str, list[BlobCandidate]], list[RejectedBlob]]:
+    """Full-resolution blobs inside the candidate boxes: HSV and labels once per region
+    (shared by every colour that has boxes there), blobs per colour."""
+    det = config.detector
+    h, w = frame.shape[:2]
+    regions = _merge_boxes([b for bs in boxes.values() for b in bs])
+    if sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for b in regions) > 0.5 * w * h:
+        regions = [(0, 0, w - 1, h - 1)]  # most of the frame: one full pass is cheaper
+    found: dict[str, list[BlobCandidate]] = {}
+    rejected: list[RejectedBlob] = []
+    for u0, v0, u1, v1 in regions:
+        labels = label_image(to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1]), thr)
+        for name, colour_boxes in boxes.items():
+            if not any(
+                b[0] <= u1 and u0 <= b[2] and b[1] <= v1 and v0 <= b[3] for b in colour_boxes
+            ):
+                continue
+            mask = colour_mask(labels, thr.bit(name))
+            mask = close_mask(mask, det.s_se_px)
+            kept, rej = find_blobs(
+                mask,
+                name,
+                t_min_area_px=det.t_min_area_px,
+                offset_px=(u0, v0),
+                image_size_px=(w, h),
+            )
+            found.setdefault(name, []).extend(kept)
+            rejected.extend(rej)
+    return found, rejected
+
+
+def _overlap_needed(minor_px: float) -> float:
+    """Least ellipse overlap for a blob of this minor axis: pixelation and JPEG lower the
+    overlap of small true ellipses; a rectangle of equal moments reaches about 0.85."""
+    if minor_px >= 20:
+        return 0.88
+    if minor_px >= 8:
+        return 0.78
+    return 0.72 if minor_px >= 6 else 0.55
+
+
+def _size_class(radius_m: float, config: Config) -> CircleSize | None:
+    p = config.patterns
+    r_small, r_large = p.small_diameter_m / 2, p.large_diameter_m / 2
+    split = math.sqrt(r_small * r_large)
+    if 0.6 * r_small <= radius_m < split:
+        return CircleSize.SMALL
+    if split <= radius_m <= 1.5 * r_large:
+        return CircleSize.LARGE
+    return None
+
+
+def _rings(
+    cands: list[BlobCandidate], camera: CameraModel, config: Config
+) -> list[Ring | BlobRejection]:
+    """Shape test, perspective-correct floor circle and size class of every blob, batched:
+    one back-projection and one vectorised circle fit for all whole blobs."""
+    out: list[Ring | BlobRejection] = [BlobRejection.NOT_ELLIPSE] * len(cands)
+    p = config.patterns
+    whole = [i for i, c in enumerate(cands) if not c.blob.touches_edge]
+    if whole:
+        centroids = np.array([cands[i].blob.centroid_px for i in whole])
+        per_m = _expected_width_px(centroids, camera)
+        majors = np.array([cands[i].blob.axes_px[0] for i in whole])
+        plausible = (majors >= 0.45 * p.small_diameter_m * per_m) & (
+            majors <= 1.8 * p.large_diameter_m * per_m
+        )
+        shaped, overlaps = [], []
+        for i, ok in zip(whole, plausible, strict=True):
+            if not ok:
+                out[i] = BlobRejection.WRONG_SIZE
+                continue
+            c = cands[i]
+            overlap = ellipse_overlap(c)
+            if overlap < _overlap_needed(c.blob.axes_px[1]):
+                out[i] = BlobRejection.NOT_ELLIPSE
+                continue
+            shaped.append(i)
+            overlaps.append(overlap)
+        if shaped:
+            rims = np.stack([ellipse_points_px(cands[i].blob) for i in shaped])
+            ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
+            centres, radii, residuals = fit_circles(ground)
+            for k, i in enumerate(shaped):
+                centre = (float(centres[k, 0]), float(centres[k, 1]))
+                out[i] = _ring_from_fit(
+                    cands[i].blob, centre, float(radii[k]), float(residuals[k]), overlaps[k], config
+                )
+    for i, c in enumerate(cands):
+        if c.blob.touches_edge:
+            circle = fit_floor_circle(c, camera)
+            if circle is None or circle.arc_fraction < 0.35:
+                out[i] = BlobRejection.CUT_BY_EDGE
+            else:
+                out[i] = _ring_from_fit(
+                    c.blob, circle.centre_m, circle.radius_m, circle.residual_m, 1.0, config
+                )
+    return out
+
+
+def _ring_from_fit(
+    blob: Blob,
+    centre: tuple[float, float],
+    radius: float,
+    residual: float,
+    overlap: float,
+    config: Config,
+) -> Ring | BlobRejection:
+    if not (math.isfinite(radius) and math.isfinite(centre[0]) and math.isfinite(centre[1])):
+        return BlobRejection.OFF_FLOOR
+    rel = residual / max(radius, 1e-9)
+    if rel > 0.15:
+        return BlobRejection.NOT_ELLIPSE
+    size = _size_class(radius, config)
+    if size is None:
+        return BlobRejection.WRONG_SIZE
+    fit = max(0.0, min(1.0, overlap)) * math.exp(-((rel / 0.1) ** 2))
+    return Ring(blob, centre, radius, size, fit)
+
+
+def _detect_floorpilot(
+    frame: Image,
+    config: Config,
+    camera: CameraModel,
+    boxes: dict[str, list[Box]] | None,
+    thr: Thresholds | None = None,
+) -> FrameResult:
+    h, w = frame.shape[:2]
+    if boxes is None:
+        boxes, thr = _coarse_boxes(frame, config, camera)
+    elif thr is None:
+        sample = np.ascontiguousarray(frame[::4, ::4])
+        thr = adaptive_thresholds(to_hsv(sample), config.patterns.colours)
+    candidates, rejected = _refine(frame, boxes, thr, config)
+    groupings: list[Grouping] = []
+    rejected_groups: list[RejectedGroup] = []
+    for cands in candidates.values():
+        unique = _dedupe(cands)
+        rings = []
+        for c, ring in zip(unique, _rings(unique, camera, config), strict=True):
+            if isinstance(ring, Ring):
+                rings.append(ring)
+            else:
+                rejected.append(RejectedBlob(c.blob, ring))
+        g, rg = group_metric(rings, config.patterns, config.detector, camera)
+        groupings += g
+        rejected_groups += rg
+    patterns = tuple(sorted((measure_grouping(g) for g in groupings), key=lambda p: p.d_l_m))
+    return FrameResult(
+        w,
+        h,
+        "floorpilot",
+        patterns,
+        rejected_blobs=tuple(rejected),
+        rejected_groups=tuple(rejected_groups),
+        thresholds=thr,
+    )
+
+
+def _dedupe(cands: list[BlobCandidate]) -> list[BlobCandidate]:
+    out: list[BlobCandidate] = []
+    for c in cands:
+        cu, cv = c.blob.centroid_px
+        if all(
+            math.hypot(cu - o.blob.centroid_px[0], cv - o.blob.centroid_px[1]) > 1.0 for o in out
+        ):
+            out.append(c)
+    return out
+
+
+def _detect_tracked(
+    frame: Image, config: Config, camera: CameraModel, previous: FrameResult
+) -> FrameResult | None:
+    """Search around the previous patterns only; None when that loses any of them."""
+    h, w = frame.shape[:2]
+    boxes: dict[str, list[Box]] = {}
+    for p in previous.patterns:
+        for c in p.circles:
+            u0, v0, u1, v1 = c.bbox_px
+            pad = max(12, (u1 - u0) // 2, (v1 - v0) // 2)
+            boxes.setdefault(p.colour, []).append(
+                (max(0, u0 - pad), max(0, v0 - pad), min(w - 1, u1 + pad), min(h - 1, v1 + pad))
+            )
+    boxes = {k: _merge_boxes(v) for k, v in boxes.items()}
+    result = _detect_floorpilot(frame, config, camera, boxes, previous.thresholds)
+    want = sorted((p.kind, p.colour) for p in previous.patterns)
+    got = sorted((p.kind, p.colour) for p in result.patterns)
+    return replace(result, tracked=True) if got == want else None
+
+
+# ---- paper mode -----------------------------------------------------------------------------
+
+
+def _detect_paper(frame: Image, config: Config, camera: CameraModel) -> FrameResult:
+    det = config.detector
+    h, w = frame.shape[:2]
+    thr = paper_thresholds(config.patterns.colours)
+    labels = label_image(to_hsv(frame), thr)
+    groupings: list[Grouping] = []
+    rejected: list[RejectedBlob] = []
+    rejected_groups: list[RejectedGroup] = []
+    for name in thr.names:
+        mask = colour_mask(labels, thr.bit(name))
+        mask = close_mask(mask, det.s_se_px)
+        kept, rej = find_blobs(mask, name, t_min_area_px=det.t_min_area_px)
+        rejected += rej
+        rings = []
+        for c in kept:
+            if eq17_residual(c) > det.ellipse_tolerance:
+                rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
+                continue
+            ground = camera.pixel_to_ground([c.blob.centroid_px])
+            if not ground.valid[0]:
+                rejected.append(RejectedBlob(c.blob, BlobRejection.OFF_FLOOR))
+                continue
+            gx, gy = ground.xy_m[0]
+            rings.append(Ring(c.blob, (float(gx), float(gy)), 0.0, None, 1.0))
+        g, rg = group_paper(rings, det, (w, h))
+        groupings += g
+        rejected_groups += rg
+    patterns = tuple(sorted((measure_grouping(g) for g in groupings), key=lambda p: p.d_l_m))
+    return FrameResult(
+        w,
+        h,
+        "paper",
+        patterns,
+        rejected_blobs=tuple(rejected),
+        rejected_groups=tuple(rejected_groups),
+    )

@@ -1,0 +1,165 @@
+"""Step 2 (i)–(vi): HSV, per-colour thresholds, background to 0, closing with S_SE.
+
+All colours are segmented in one pass: three 256-entry tables map H, S and V to a bit per
+configured colour (bit k set where channel value passes colour k's test), and the AND of the
+three looked-up channels is a label image whose bit k marks colour k. Colours segmented by
+hue need the hue band, S above their threshold and V above a gate; black (by value) needs V
+below its threshold. At most eight colours are segmented at once.
+
+Thresholds come from the configuration as published (`paper_thresholds`) or adapt to the
+frame's own floor statistics (`adaptive_thresholds`): the saturation threshold of each
+colour sits above what the floor shows inside that colour's hue band, and the darkness
+threshold of black follows the frame's median brightness, so one configuration works from
+full light to dark.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import ColourSpec
+
+__all__ = [
+    "MAX_COLOURS",
+    "Thresholds",
+    "adaptive_thresholds",
+    "close_mask",
+    "colour_mask",
+    "label_image",
+    "paper_thresholds",
+    "thresholds_from",
+    "to_hsv",
+]
+
+MAX_COLOURS = 8
+Image = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Resolved per-colour thresholds for one frame. Bit k of a label is colour `names[k]`."""
+
+    names: tuple[str, ...]
+    s_min: tuple[int, ...]  # per colour; 0 for value-segmented colours
+    v_gate: tuple[int, ...]  # hue colours: least V; value colours: greatest V
+    lut: Image  # (256, 1, 3) uint8 tables for H, S, V
+
+    def bit(self, colour: str) -> int:
+        return 1 << self.names.index(colour)
+
+
+def to_hsv(bgr: Image) -> Image:
+    """Step 2 (i): OpenCV HSV (H 0–179, S and V 0–255)."""
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+
+
+@functools.lru_cache(maxsize=64)
+def _hue_table(hue_deg: float, band_deg: float) -> NDArray[np.bool_]:
+    h = np.arange(256) * 2.0  # OpenCV hue units are 2°
+    diff = np.abs((h - hue_deg + 180.0) % 360.0 - 180.0)
+    table: NDArray[np.bool_] = (diff <= band_deg) & (np.arange(256) < 180)
+    table.setflags(write=False)
+    return table
+
+
+def _hue_mask(spec: ColourSpec) -> NDArray[np.bool_]:
+    return _hue_table(spec.hue_deg, spec.hue_band_deg)
+
+
+def thresholds_from(
+    colours: Mapping[str, ColourSpec], s_min: Sequence[int], v_gate: Sequence[int]
+) -> Thresholds:
+    """Thresholds from explicit numbers: per colour the least S (hue colours) and the V gate
+    (least V for hue colours, greatest V for value colours)."""
+    names = tuple(colours)
+    if len(names) > MAX_COLOURS:
+        raise ValueError(f"detector: {len(names)} colours configured; at most {MAX_COLOURS}")
+    tables = np.zeros((256, 3), np.uint8)
+    levels = np.arange(256)
+    for k, spec in enumerate(colours.values()):
+        bit = np.uint8(1 << k)
+        if spec.segment_by == "value":
+            tables[:, 0] |= bit
+            tables[:, 1] |= bit
+            tables[levels <= v_gate[k], 2] |= bit
+        else:
+            tables[_hue_mask(spec), 0] |= bit
+            tables[levels >= s_min[k], 1] |= bit
+            tables[levels >= v_gate[k], 2] |= bit
+    return Thresholds(
+        names,
+        tuple(int(v) for v in s_min),
+        tuple(int(v) for v in v_gate),
+        tables.reshape(256, 1, 3),
+    )
+
+
+def paper_thresholds(colours: Mapping[str, ColourSpec]) -> Thresholds:
+    """The configured thresholds as fixed numbers (the paper's S per colour; black by V)."""
+    s_min = [0 if c.segment_by == "value" else c.s_min for c in colours.values()]
+    v_gate = [c.v_max if c.segment_by == "value" else 0 for c in colours.values()]
+    return thresholds_from(colours, s_min, v_gate)
+
+
+def _percentile(hist: NDArray[Any], q: float) -> float:
+    """The q-quantile (0–1) of a 256-bin histogram."""
+    cum = np.cumsum(hist.ravel())
+    total = float(cum[-1])
+    return float(np.searchsorted(cum, q * total)) if total > 0 else 0.0
+
+
+def adaptive_thresholds(hsv: Image, colours: Mapping[str, ColourSpec]) -> Thresholds:
+    """Thresholds adapted to this frame (`hsv` may be a reduced copy).
+
+    Hue colours: S threshold = 75th percentile of the saturation the frame shows inside the
+    colour's hue band, plus a margin, never above the configured S (so a view filled with ink
+    keeps the configured threshold) and never below 25; V gate = a fifth of the median V, so
+    dark noise, whose hue is meaningless, is not read as colour. Black: V threshold = 45 % of
+    the median V, never above the configured one."""
+    hsv = np.ascontiguousarray(hsv)
+    median_v = _percentile(cv2.calcHist([hsv], [2], None, [256], [0, 256]), 0.5)
+    v_gate = max(12, int(0.2 * median_v))
+    hue = hsv[..., 0]
+    bright = cv2.compare(hsv[..., 2], v_gate, cv2.CMP_GE)  # type: ignore[call-overload]
+    s_mins, gates = [], []
+    for spec in colours.values():
+        if spec.segment_by == "value":
+            s_mins.append(0)
+            gates.append(int(min(spec.v_max, max(8.0, 0.45 * median_v))))
+            continue
+        band = cv2.LUT(hue, _hue_mask(spec).astype(np.uint8) * 255)
+        mask = cv2.bitwise_and(band, bright)
+        hist = cv2.calcHist([hsv], [1], mask, [256], [0, 256])
+        floor_s = _percentile(hist, 0.75) if float(hist.sum()) > 16 else 0.0
+        s_mins.append(int(min(spec.s_min, max(25.0, floor_s + 25.0))))
+        gates.append(v_gate)
+    return thresholds_from(colours, s_mins, gates)
+
+
+def label_image(hsv: Image, thresholds: Thresholds) -> Image:
+    """Step 2 (ii)–(v): uint8 label image, bit k set where colour k passes, 0 elsewhere."""
+    looked = cv2.LUT(hsv, thresholds.lut)
+    ch, cs, cv = cv2.split(looked)
+    return cv2.bitwise_and(cv2.bitwise_and(ch, cs), cv)
+
+
+def colour_mask(labels: Image, bit: int) -> Image:
+    """uint8 mask (255 where bit `bit` of the label image is set, 0 elsewhere)."""
+    hit = cv2.bitwise_and(labels, bit)  # type: ignore[call-overload]  # scalar operand
+    mask: Image = cv2.compare(hit, 0, cv2.CMP_GT)  # type: ignore[call-overload]
+    return mask
+
+
+def close_mask(mask: Image, s_se_px: int) -> Image:
+    """Step 2 (vi): morphological closing with a (2·S_SE + 1)² square element."""
+    if s_se_px <= 0:
+        return mask
+    k = 2 * s_se_px + 1
+    return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))

@@ -1,0 +1,180 @@
+"""detect(): golden frames against ground truth, bad frames, JSON, tracking, paper mode."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import yaml
+
+import floorpilot
+from floorpilot.config import load_config
+from floorpilot.geometry.measures import Travel
+from floorpilot.patterns.layout import PatternKind
+from floorpilot.vision import FrameIssue, detect
+
+GOLDEN = Path(__file__).resolve().parents[1] / "sim" / "golden"
+CFG = load_config()
+
+
+def golden(name: str) -> tuple[np.ndarray, dict]:
+    image = cv2.imread(str(GOLDEN / f"{name}.jpg"))
+    meta = yaml.safe_load((GOLDEN / f"{name}.yaml").read_text())
+    return image, meta
+
+
+def truth_near(meta: dict, max_range_m: float) -> list[dict]:
+    return [
+        p
+        for p in meta["truth"]["patterns"]
+        if p["visibility"] == "full" and math.hypot(*p["robot_xy_m"]) <= max_range_m
+    ]
+
+
+@pytest.mark.parametrize(
+    ("name", "max_range_m"), [("clean_full", 2.8), ("clean_dark", 1.5), ("harsh_bright", 2.0)]
+)
+def test_golden_frames_find_the_near_patterns(name, max_range_m):
+    image, meta = golden(name)
+    result = detect(image, CFG)
+    assert result.issue is FrameIssue.NONE
+    for t in truth_near(meta, max_range_m):
+        match = [
+            p
+            for p in result.patterns
+            if p.colour == t["route"]
+            and p.kind.value == t["kind"]
+            and math.hypot(
+                p.position_m[0] - t["robot_xy_m"][0], p.position_m[1] - t["robot_xy_m"][1]
+            )
+            < 0.05
+        ]
+        assert match, (t, [(p.kind, p.colour, p.position_m) for p in result.patterns])
+        # D_L within 1 % of the distance
+        rng = math.hypot(*t["robot_xy_m"])
+        assert abs(match[0].d_l_m - rng) < 0.01 * rng
+
+
+def test_direction_and_target():
+    image, _ = golden("clean_full")
+    result = detect(image, CFG)
+    kinds = {p.kind for p in result.patterns}
+    assert PatternKind.HOME in kinds
+    path = [p for p in result.patterns if p.kind is PatternKind.PATH]
+    assert path
+    assert path[0].direction is Travel.OUTBOUND  # standing at home looking along the route
+    target = result.target("black", Travel.OUTBOUND)
+    assert target is not None
+    assert result.patterns[target].colour == "black"
+    assert result.target("red", Travel.OUTBOUND) is None
+
+
+def test_json_schema():
+    image, _ = golden("clean_full")
+    d = detect(image, CFG, image="clean_full.jpg").to_dict()
+    assert set(d) == {"schema", "image", "width", "height", "time_ms", "mode", "patterns", "target"}
+    assert d["schema"] == "floorpilot.detections/1"
+    assert (d["width"], d["height"], d["image"]) == (640, 480, "clean_full.jpg")
+    p = d["patterns"][0]
+    assert set(p) == {
+        "kind",
+        "colour",
+        "direction",
+        "position_m",
+        "D_L_m",
+        "A_L_deg",
+        "theta_R_deg",
+        "turn_deg",
+        "score",
+        "circles",
+    }
+    assert set(p["circles"][0]) == {"size", "centroid_px", "bbox_px", "axes_px", "ground_m"}
+    path = next(q for q in d["patterns"] if q["kind"] == "path")
+    assert path["theta_R_deg"] is not None
+    home = next(q for q in d["patterns"] if q["kind"] == "home")
+    assert home["direction"] is None
+    assert home["theta_R_deg"] is None
+
+
+@pytest.mark.parametrize(
+    ("frame", "issue"),
+    [
+        (None, FrameIssue.MISSING),
+        (np.zeros((0, 640, 3), np.uint8), FrameIssue.EMPTY),
+        (np.zeros((480, 640, 3), np.float32), FrameIssue.BAD_DTYPE),
+        (np.zeros((480, 640), np.uint8), FrameIssue.BAD_SHAPE),
+        (np.zeros((480, 640, 4), np.uint8), FrameIssue.BAD_SHAPE),
+        ("not an image", FrameIssue.BAD_SHAPE),
+        (np.zeros((480, 640, 3), np.uint8), FrameIssue.TOO_DARK),
+        (np.full((480, 640, 3), 255, np.uint8), FrameIssue.TOO_BRIGHT),
+    ],
+)
+def test_bad_frames_give_a_reason_not_an_exception(frame, issue):
+    result = detect(frame, CFG)
+    assert result.issue is issue
+    assert result.patterns == ()
+    assert result.to_dict()["patterns"] == []
+
+
+def test_noise_frame_finds_nothing_and_does_not_crash():
+    rng = np.random.default_rng(0)
+    noise = rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    result = detect(noise, CFG)
+    assert result.issue is FrameIssue.NONE
+    assert result.patterns == ()
+
+
+def test_tracking_reuses_the_previous_result_and_falls_back():
+    image, _ = golden("clean_full")
+    first = detect(image, CFG)
+    again = detect(image, CFG, previous=first)
+    assert again.tracked
+    assert [(p.kind, p.colour) for p in again.patterns] == [
+        (p.kind, p.colour) for p in first.patterns
+    ]
+    for a, b in zip(again.patterns, first.patterns, strict=True):
+        assert a.position_m == pytest.approx(b.position_m, abs=1e-6)
+    other, _ = golden("harsh_bright")
+    fallback = detect(other, CFG, previous=first)  # nothing where the patterns were
+    assert not fallback.tracked
+    assert fallback.patterns
+
+
+def test_colour_restriction():
+    image, _ = golden("harsh_bright")
+    only = detect(image, CFG, colours=["green"])
+    assert only.patterns
+    assert {p.colour for p in only.patterns} == {"green"}
+    with pytest.raises(ValueError, match="'pink' is not configured"):
+        detect(image, CFG, colours=["pink"])
+
+
+def test_other_resolutions_scale_the_camera():
+    image, _ = golden("clean_full")
+    big = cv2.resize(image, (1280, 960), interpolation=cv2.INTER_LINEAR)
+    small = detect(image, CFG)
+    large = detect(big, CFG)
+    assert large.patterns
+    assert large.patterns[0].position_m == pytest.approx(small.patterns[0].position_m, abs=0.02)
+
+
+def test_paper_mode_runs_and_measures():
+    image, meta = golden("clean_full")
+    paper = load_config(overrides={"detector.mode": "paper"})
+    result = detect(image, paper)
+    assert result.mode == "paper"
+    homes = [p for p in result.patterns if p.kind is PatternKind.HOME and p.colour == "black"]
+    assert homes
+    # the paper's centroid-based floor position is biased: worse than floorpilot's
+    ours = next(p for p in detect(image, CFG).patterns if p.kind is PatternKind.HOME)
+    truth = next(p for p in meta["truth"]["patterns"] if p["kind"] == "home")
+    err_paper = math.dist(homes[0].position_m, truth["robot_xy_m"])
+    err_ours = math.dist(ours.position_m, truth["robot_xy_m"])
+    assert err_ours < err_paper
+
+
+def test_top_level_export():
+    assert floorpilot.detect is detect

@@ -1,0 +1,147 @@
+"""Stage tests on drawn shapes: known ellipses measured back, thresholds, shape tests."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from floorpilot.config import load_config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.vision.blobs import find_blobs
+from floorpilot.vision.ellipses import (
+    ellipse_overlap,
+    eq17_residual,
+    fit_circle,
+    fit_circles,
+    fit_floor_circle,
+)
+from floorpilot.vision.result import BlobRejection
+from floorpilot.vision.segment import (
+    adaptive_thresholds,
+    close_mask,
+    label_image,
+    paper_thresholds,
+    to_hsv,
+)
+
+CFG = load_config()
+
+
+def drawn_ellipse(
+    cx: float, cy: float, a: float, b: float, angle_deg: float, size: tuple[int, int] = (200, 160)
+) -> np.ndarray:
+    """Pixels whose centre lies inside the ellipse (an exact raster, unlike cv2.ellipse)."""
+    yy, xx = np.mgrid[0 : size[1], 0 : size[0]].astype(np.float64)
+    t = math.radians(angle_deg)
+    du, dv = xx - cx, yy - cy
+    x = du * math.cos(t) + dv * math.sin(t)
+    y = -du * math.sin(t) + dv * math.cos(t)
+    return (((x / a) ** 2 + (y / b) ** 2) <= 1.0).astype(np.uint8) * 255
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.floats(60, 140),
+    st.floats(50, 110),
+    st.floats(10, 40),
+    st.floats(0.3, 1.0),
+    st.floats(0, 180),
+)
+def test_known_ellipse_measured_back(cx, cy, a, ratio, angle_deg):
+    b = a * ratio  # ≥ 3 px: smaller rasters are too coarse for 3 % axes
+    kept, _ = find_blobs(drawn_ellipse(cx, cy, a, b, angle_deg), "red", t_min_area_px=10)
+    assert len(kept) == 1
+    blob = kept[0].blob
+    assert blob.centroid_px == pytest.approx((cx, cy), abs=0.3)  # raster quantisation
+    assert blob.axes_px[0] == pytest.approx(2 * a, rel=0.03, abs=1.0)
+    assert blob.axes_px[1] == pytest.approx(2 * b, rel=0.03, abs=1.0)
+    if ratio < 0.75:  # rounder rasters have no well-defined axis
+        diff = (math.degrees(blob.angle_rad) - angle_deg + 90) % 180 - 90
+        assert abs(diff) < 2.0
+    assert ellipse_overlap(kept[0]) > (0.9 if b >= 10 else 0.75)
+    assert eq17_residual(kept[0]) < 0.1
+
+
+def test_shape_tests_reject_a_rectangle_and_a_strip():
+    mask = np.zeros((120, 200), np.uint8)
+    cv2.rectangle(mask, (40, 30), (120, 80), 255, -1)
+    rect = find_blobs(mask, "red", t_min_area_px=10)[0][0]
+    assert ellipse_overlap(rect) < 0.88  # the detector's need at this size
+    strip = np.zeros((120, 200), np.uint8)
+    cv2.line(strip, (10, 20), (190, 100), 255, 5)
+    blob = find_blobs(strip, "red", t_min_area_px=10)[0][0]
+    assert ellipse_overlap(blob) < 0.72
+
+
+def test_too_small_blobs_are_reported():
+    mask = np.zeros((50, 50), np.uint8)
+    mask[10:14, 10:14] = 255  # 16 px < T = 30
+    kept, rejected = find_blobs(mask, "red", t_min_area_px=30)
+    assert kept == []
+    assert rejected[0].reason is BlobRejection.TOO_SMALL
+
+
+def test_circle_fits():
+    t = np.linspace(0, math.tau, 40, endpoint=False)
+    pts = np.column_stack([1.5 + 0.1 * np.cos(t), -0.3 + 0.1 * np.sin(t)])
+    centre, r, res = fit_circle(pts)
+    assert centre == pytest.approx((1.5, -0.3))
+    assert r == pytest.approx(0.1)
+    assert res < 1e-9
+    centres, radii, _ = fit_circles(np.stack([pts, pts * 2]))
+    assert centres[1] == pytest.approx((3.0, -0.6))
+    assert radii == pytest.approx([0.1, 0.2])
+
+
+def test_floor_circle_is_perspective_correct():
+    """The centroid of an imaged circle is not the image of its centre; the fit is."""
+    cam = CameraModel.from_config(CFG.camera)
+    t = np.linspace(0, math.tau, 720, endpoint=False)
+    centre = (1.2, 0.15)
+    rim = np.column_stack([centre[0] + 0.1 * np.cos(t), centre[1] + 0.1 * np.sin(t)])
+    uv = cam.ground_to_pixel(rim).uv_px
+    mask = np.zeros((480, 640), np.uint8)
+    cv2.fillPoly(mask, [np.round(uv * 16).astype(np.int32)], 255, cv2.LINE_8, 4)
+    cand = find_blobs(mask, "black", t_min_area_px=30)[0][0]
+    naive = cam.pixel_to_ground([cand.blob.centroid_px]).xy_m[0]
+    fitted = fit_floor_circle(cand, cam)
+    assert fitted is not None
+    naive_err = math.hypot(naive[0] - centre[0], naive[1] - centre[1])
+    fit_err = math.hypot(fitted.centre_m[0] - centre[0], fitted.centre_m[1] - centre[1])
+    assert fit_err < 0.003
+    assert fit_err < naive_err / 2
+    assert fitted.radius_m == pytest.approx(0.1, rel=0.03)
+
+
+def test_label_bits_and_paper_thresholds():
+    img = np.full((20, 40, 3), (200, 200, 200), np.uint8)
+    img[:, :10] = (40, 35, 205)  # red (BGR)
+    img[:, 10:20] = (70, 150, 35)  # green
+    img[:, 20:30] = (190, 70, 35)  # blue
+    img[:, 30:] = (28, 25, 25)  # black
+    thr = paper_thresholds(CFG.patterns.colours)
+    labels = label_image(to_hsv(img), thr)
+    for col, name in ((5, "red"), (15, "green"), (25, "blue"), (35, "black")):
+        assert labels[10, col] == thr.bit(name), name
+
+
+def test_adaptive_thresholds_follow_the_light():
+    bright = np.full((60, 80, 3), (180, 185, 190), np.uint8)
+    dark = (bright * 0.2).astype(np.uint8)
+    cols = CFG.patterns.colours
+    t_bright = adaptive_thresholds(to_hsv(bright), cols)
+    t_dark = adaptive_thresholds(to_hsv(dark), cols)
+    k = list(cols).index("black")
+    assert t_dark.v_gate[k] < t_bright.v_gate[k]
+    assert all(s <= cols[n].s_min for s, n in zip(t_bright.s_min, cols, strict=True))
+
+
+def test_closing_fills_holes():
+    mask = drawn_ellipse(100, 80, 30, 20, 0)
+    mask[80, 90:110:3] = 0
+    assert np.count_nonzero(close_mask(mask, 1)) > np.count_nonzero(mask)
