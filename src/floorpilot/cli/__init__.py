@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import typer
 
-from floorpilot.cli import calibrate_cmd, camera_cmd, config_cmd, patterns_cmd, sim_cmd
+from floorpilot.cli import (
+    calibrate_cmd,
+    camera_cmd,
+    config_cmd,
+    detect_cmd,
+    patterns_cmd,
+    sim_cmd,
+)
 
 app = typer.Typer(
     name="floorpilot",
@@ -18,6 +25,7 @@ app.add_typer(camera_cmd.app, name="camera")
 app.add_typer(patterns_cmd.app, name="patterns")
 app.add_typer(calibrate_cmd.app, name="calibrate")
 app.add_typer(sim_cmd.app, name="sim")
+app.command("detect")(detect_cmd.detect_command)
 
 
 def main() -> None:

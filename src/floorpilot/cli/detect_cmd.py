@@ -1,0 +1,203 @@
+"""`floorpilot detect`: find patterns in images, folders or a live camera."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Annotated, Any
+
+import cv2
+import typer
+from rich.table import Table
+
+from floorpilot.cli.common import ConfigOpt, SetOpt, console, fail, load_cli_config
+from floorpilot.config import Config
+from floorpilot.geometry.measures import Travel
+from floorpilot.vision import FrameResult, detect
+from floorpilot.vision.overlay import draw_overlay
+
+_IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
+
+
+def _images(paths: list[Path]) -> Iterator[Path]:
+    for p in paths:
+        if p.is_dir():
+            yield from sorted(q for q in p.iterdir() if q.suffix.lower() in _IMAGE_SUFFIXES)
+        else:
+            yield p
+
+
+def _report(result: FrameResult, route: str | None, travel: Travel) -> None:
+    name = result.image or "frame"
+    if result.issue.value != "none":
+        console.print(f"{name}: no search ({result.issue.value})", markup=False)
+        return
+    target = result.target(route, travel) if route else None
+    table = Table(title=f"{name}: {len(result.patterns)} pattern(s), {result.time_ms:.2f} ms")
+    for col in (
+        "#",
+        "kind",
+        "colour",
+        "dir",
+        "x m",
+        "y m",
+        "D_L m",
+        "A_L°",
+        "θ_R°",
+        "turn°",
+        "score",
+    ):
+        table.add_column(
+            col, justify="left" if col in ("kind", "colour", "dir") else "right", no_wrap=True
+        )
+    for i, p in enumerate(result.patterns):
+
+        def deg(a: float | None) -> str:
+            return "—" if a is None else f"{math.degrees(a):+.1f}"
+
+        mark = "→" if i == target else ""
+        table.add_row(
+            f"{mark}{i}",
+            p.kind.value,
+            p.colour,
+            p.direction.value[:3] if p.direction else "—",
+            f"{p.position_m[0]:.2f}",
+            f"{p.position_m[1]:.2f}",
+            f"{p.d_l_m:.2f}",
+            deg(p.a_l_rad),
+            deg(p.theta_r_rad),
+            deg(p.turn_rad),
+            f"{p.score:.2f}",
+        )
+    console.print(table)
+
+
+def _emit(
+    frame: Any,
+    result: FrameResult,
+    cfg: Config,
+    *,
+    as_json: bool,
+    overlay: Path | None,
+    stem: str,
+    route: str | None,
+    travel: Travel,
+) -> None:
+    if as_json:
+        typer.echo(json.dumps(result.to_dict(route, travel)))
+    else:
+        _report(result, route, travel)
+    if overlay is not None and frame is not None and result.issue.value == "none":
+        target = result.target(route, travel) if route else None
+        cv2.imwrite(str(overlay / f"{stem}.jpg"), draw_overlay(frame, result, cfg, target=target))
+
+
+def detect_command(
+    images: Annotated[
+        list[Path] | None, typer.Argument(help="Images or folders of images.")
+    ] = None,
+    config: ConfigOpt = None,
+    sets: SetOpt = None,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON line per frame.")] = False,
+    overlay: Annotated[Path | None, typer.Option(help="Write annotated frames here.")] = None,
+    camera: Annotated[
+        str | None,
+        typer.Option(
+            help="Live source: a camera index (0) or a stream URL (http://HOST/video.cgi)."
+        ),
+    ] = None,
+    frames: Annotated[
+        int,
+        typer.Option(help="With --camera: frames to process (0: until the stream ends or Ctrl-C)."),
+    ] = 0,
+    route: Annotated[str | None, typer.Option(help="Route colour for the target choice.")] = None,
+    travel: Annotated[
+        Travel, typer.Option(help="Travel direction for the target.")
+    ] = Travel.OUTBOUND,
+    track: Annotated[bool, typer.Option(help="Track between consecutive frames.")] = True,
+) -> None:
+    """Find floor patterns and print what was found (a table, or JSON lines)."""
+    cfg = load_cli_config(config, sets)
+    if route is not None and route not in cfg.patterns.colours:
+        fail(f"--route: {route!r} is not configured; allowed: {', '.join(cfg.patterns.colours)}")
+    if overlay is not None:
+        overlay.mkdir(parents=True, exist_ok=True)
+    if camera is not None:
+        _live(
+            camera,
+            cfg,
+            frames=frames,
+            as_json=as_json,
+            overlay=overlay,
+            route=route,
+            travel=travel,
+            track=track,
+        )
+        return
+    if not images:
+        fail("give images or folders to search, or --camera SOURCE")
+    previous = None
+    for path in _images(images):
+        frame = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        result = detect(frame, cfg, previous=previous if track else None, image=path.name)
+        if frame is None:
+            console.print(f"{path}: not a readable image", markup=False, soft_wrap=True)
+            continue
+        _emit(
+            frame,
+            result,
+            cfg,
+            as_json=as_json,
+            overlay=overlay,
+            stem=path.stem,
+            route=route,
+            travel=travel,
+        )
+        previous = result
+
+
+def _live(
+    source: str,
+    cfg: Config,
+    *,
+    frames: int,
+    as_json: bool,
+    overlay: Path | None,
+    route: str | None,
+    travel: Travel,
+    track: bool,
+) -> None:
+    capture = cv2.VideoCapture(int(source) if source.isdigit() else source)
+    if not capture.isOpened():
+        fail(f"--camera: cannot open {source!r}")
+    previous, n, misses = None, 0, 0
+    try:
+        while frames <= 0 or n < frames:
+            ok, frame = capture.read()
+            if not ok:
+                misses += 1
+                if misses > 20:
+                    console.print("stream ended", markup=False)
+                    break
+                time.sleep(0.05)
+                continue
+            misses = 0
+            result = detect(frame, cfg, previous=previous if track else None, image=f"frame{n}")
+            _emit(
+                frame,
+                result,
+                cfg,
+                as_json=as_json,
+                overlay=overlay,
+                stem=f"frame{n:06d}",
+                route=route,
+                travel=travel,
+            )
+            previous, n = result, n + 1
+    except KeyboardInterrupt:
+        pass
+    finally:
+        capture.release()

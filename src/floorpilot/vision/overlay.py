@@ -1,0 +1,67 @@
+"""Annotated frames: bounding boxes and labels with distances (the paper's Fig. 5.10)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import Config
+from floorpilot.vision.result import FrameResult
+
+__all__ = ["draw_overlay"]
+
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
+
+
+def _bgr(config: Config, colour: str) -> tuple[int, int, int]:
+    spec = config.patterns.colours.get(colour)
+    if spec is None or sum(spec.ink_rgb) < 150:  # black ink: draw in yellow to be seen
+        return (0, 220, 255)
+    r, g, b = spec.ink_rgb
+    return (b, g, r)
+
+
+def _text(img: NDArray[Any], text: str, org: tuple[int, int], colour: tuple[int, int, int]) -> None:
+    cv2.putText(img, text, org, _FONT, 0.42, (0, 0, 0), 2, cv2.LINE_AA)
+    cv2.putText(img, text, org, _FONT, 0.42, colour, 1, cv2.LINE_AA)
+
+
+def draw_overlay(
+    frame: NDArray[Any], result: FrameResult, config: Config, *, target: int | None = None
+) -> NDArray[Any]:
+    """A copy of `frame` with every pattern boxed and labelled: kind, colour, D_L, A_L and
+    θ_R; each circle boxed and marked at its floor-correct centre; `target` highlighted."""
+    out = np.array(frame, copy=True)
+    for i, p in enumerate(result.patterns):
+        colour = _bgr(config, p.colour)
+        u0 = min(c.bbox_px[0] for c in p.circles)
+        v0 = min(c.bbox_px[1] for c in p.circles)
+        u1 = max(c.bbox_px[2] for c in p.circles)
+        v1 = max(c.bbox_px[3] for c in p.circles)
+        thick = 3 if i == target else 1
+        cv2.rectangle(out, (u0 - 3, v0 - 3), (u1 + 3, v1 + 3), colour, thick, cv2.LINE_AA)
+        for c in p.circles:
+            cv2.rectangle(out, c.bbox_px[:2], c.bbox_px[2:], colour, 1, cv2.LINE_AA)
+            cu, cv = (round(x) for x in c.centroid_px)
+            cv2.drawMarker(out, (cu, cv), colour, cv2.MARKER_CROSS, 7, 1, cv2.LINE_AA)
+            _text(out, f"{math.hypot(*c.ground_m):.2f}m", (c.bbox_px[2] + 3, c.bbox_px[3]), colour)
+        label = f"{p.kind.value} {p.colour}"
+        if p.direction is not None:
+            label += f" {p.direction.value}"
+        line2 = f"D_L {p.d_l_m:.2f}m A_L {math.degrees(p.a_l_rad):+.1f}"
+        if p.theta_r_rad is not None:
+            line2 += f" thR {math.degrees(p.theta_r_rad):.0f}"
+        top = max(v0 - 22, 12)
+        _text(out, label, (u0, top), colour)
+        _text(out, line2, (u0, top + 13), colour)
+    status = f"{result.mode} {result.time_ms:.1f} ms {len(result.patterns)} pattern(s)"
+    if result.tracked:
+        status += " (tracked)"
+    if result.issue.value != "none":
+        status += f" - {result.issue.value}"
+    _text(out, status, (6, out.shape[0] - 8), (255, 255, 255))
+    return out

@@ -1,0 +1,61 @@
+"""CLI: `floorpilot detect` on images, folders and a video file as a live source."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+from typer.testing import CliRunner
+
+from floorpilot.cli import app
+
+runner = CliRunner()
+GOLDEN = Path(__file__).resolve().parents[1] / "sim" / "golden"
+
+
+def test_detect_json_lines_and_overlays(tmp_path: Path):
+    out = tmp_path / "ov"
+    result = runner.invoke(
+        app, ["detect", str(GOLDEN), "--json", "--overlay", str(out), "--route", "black"]
+    )
+    assert result.exit_code == 0, result.output
+    lines = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
+    assert len(lines) == len(list(GOLDEN.glob("*.jpg")))
+    clean = next(d for d in lines if d["image"] == "clean_full.jpg")
+    assert clean["schema"] == "floorpilot.detections/1"
+    assert clean["target"] is not None
+    assert {p["kind"] for p in clean["patterns"]} >= {"home", "path"}
+    assert cv2.imread(str(out / "clean_full.jpg")) is not None
+
+
+def test_detect_table_and_errors(tmp_path: Path):
+    result = runner.invoke(app, ["detect", str(GOLDEN / "clean_full.jpg")])
+    assert result.exit_code == 0
+    assert "home" in result.output
+    bad = tmp_path / "bad.jpg"
+    bad.write_bytes(b"not a jpeg")
+    result = runner.invoke(app, ["detect", str(bad)])
+    assert result.exit_code == 0
+    assert "not a readable image" in result.output
+    result = runner.invoke(app, ["detect"])
+    assert result.exit_code == 2
+    result = runner.invoke(app, ["detect", str(bad), "--route", "pink"])
+    assert result.exit_code == 2
+    assert "'pink' is not configured" in result.output
+
+
+def test_detect_camera_source_from_a_video_file(tmp_path: Path):
+    video = tmp_path / "v.mp4"
+    frame = cv2.imread(str(GOLDEN / "clean_full.jpg"))
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 10, (640, 480))
+    for _ in range(5):
+        writer.write(frame)
+    writer.release()
+    result = runner.invoke(app, ["detect", "--camera", str(video), "--json", "--frames", "3"])
+    assert result.exit_code == 0, result.output
+    lines = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
+    assert len(lines) == 3
+    assert lines[0]["patterns"]
+    result = runner.invoke(app, ["detect", "--camera", str(tmp_path / "missing.mp4")])
+    assert result.exit_code == 2
