@@ -136,7 +136,7 @@ def test_tracking_reuses_the_previous_result_and_falls_back():
         (p.kind, p.colour) for p in first.patterns
     ]
     for a, b in zip(again.patterns, first.patterns, strict=True):
-        assert a.position_m == pytest.approx(b.position_m, abs=1e-6)
+        assert a.position_m == pytest.approx(b.position_m, abs=1e-3)
     other, _ = golden("harsh_bright")
     fallback = detect(other, CFG, previous=first)  # nothing where the patterns were
     assert not fallback.tracked

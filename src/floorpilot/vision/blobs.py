@@ -9,6 +9,7 @@ circles cut by the image edge.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,7 +19,7 @@ from numpy.typing import NDArray
 
 from floorpilot.vision.result import Blob, BlobRejection, RejectedBlob
 
-__all__ = ["BlobCandidate", "find_blobs", "moment_ellipse"]
+__all__ = ["BlobCandidate", "Prefilter", "find_blobs", "find_colour_blobs", "moment_ellipse"]
 
 Image = NDArray[Any]
 
@@ -44,6 +45,61 @@ def moment_ellipse(m: dict[str, float]) -> tuple[tuple[float, float], tuple[floa
     return (cu, cv), (4 * math.sqrt(l1), 4 * math.sqrt(l2)), angle
 
 
+Prefilter = Callable[[NDArray[np.int32], NDArray[np.float64]], NDArray[np.bool_]]
+
+
+def _components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.float64]]:
+    n, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
+        mask, 8, cv2.CV_32S, cv2.CCL_GRANA
+    )
+    return n, labels, stats, centroids
+
+
+def _measure(
+    comp: Image,
+    stats_row: NDArray[np.int32],
+    colour: str,
+    offset: tuple[int, int],
+    size: tuple[int, int],
+) -> BlobCandidate:
+    """Moments, ellipse and outer contour of one component given as a 0/1 crop."""
+    x, y, w, h = (int(v) for v in stats_row[:4])
+    ou, ov = offset
+    bbox = (x + ou, y + ov, x + ou + w - 1, y + ov + h - 1)
+    edge = bbox[0] <= 0 or bbox[1] <= 0 or bbox[2] >= size[0] - 1 or bbox[3] >= size[1] - 1
+    m = cv2.moments(comp, binaryImage=True)
+    (cu, cv), axes, angle = moment_ellipse(m)
+    contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    outline = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+    contour = outline + np.array([x + ou, y + ov], np.float64)
+    blob = Blob(colour, float(m["m00"]), (cu + x + ou, cv + y + ov), bbox, axes, angle, edge)
+    return BlobCandidate(blob, contour, comp)
+
+
+def _near_misses(
+    stats: NDArray[np.int32],
+    idx: NDArray[np.intp],
+    colour: str,
+    offset: tuple[int, int],
+    limit: int = 32,
+) -> list[RejectedBlob]:
+    out = []
+    ou, ov = offset
+    for i in idx[:limit]:
+        x, y, w, h, area = (int(v) for v in stats[i])
+        blob = Blob(
+            colour,
+            float(area),
+            (x + ou + w / 2, y + ov + h / 2),
+            (x + ou, y + ov, x + ou + w - 1, y + ov + h - 1),
+            (float(max(w, h)), float(min(w, h))),
+            0.0,
+            False,
+        )
+        out.append(RejectedBlob(blob, BlobRejection.TOO_SMALL))
+    return out
+
+
 def find_blobs(
     mask: Image,
     colour: str,
@@ -54,36 +110,66 @@ def find_blobs(
 ) -> tuple[list[BlobCandidate], list[RejectedBlob]]:
     """Blobs of `mask` (uint8, non-zero = colour) of at least T pixels; `offset_px` places a
     region of interest in the full image of `image_size_px` (width, height)."""
-    n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
-        mask, 8, cv2.CV_32S, cv2.CCL_GRANA
-    )
-    ou, ov = offset_px
-    width, height = image_size_px or (mask.shape[1], mask.shape[0])
+    n, labels, stats, _ = _components(mask)
+    size = image_size_px or (mask.shape[1], mask.shape[0])
+    areas = stats[1:n, 4]
+    big = np.flatnonzero(areas >= t_min_area_px) + 1
+    small = np.flatnonzero((areas < t_min_area_px) & (areas >= max(4, t_min_area_px // 4))) + 1
+    kept = []
+    for i in big:
+        x, y, w, h = (int(v) for v in stats[i, :4])
+        comp = np.ascontiguousarray((labels[y : y + h, x : x + w] == i).astype(np.uint8))
+        kept.append(_measure(comp, stats[i], colour, offset_px, size))
+    return kept, _near_misses(stats, small, colour, offset_px)
+
+
+def find_colour_blobs(
+    labels: Image,
+    names: tuple[str, ...],
+    *,
+    s_se_px: int,
+    t_min_area_px: int,
+    offset_px: tuple[int, int] = (0, 0),
+    image_size_px: tuple[int, int] | None = None,
+    prefilter: Prefilter | None = None,
+) -> tuple[list[BlobCandidate], list[RejectedBlob], int]:
+    """Blobs of every colour of a label image (bit k = colour `names[k]`) in one pass: one
+    closing and one labelling of the union, then each component's colour from its bits.
+    `prefilter(stats, centroids)` may drop components cheaply, before any measuring.
+    Returns (blobs, rejected, number of components dropped by the prefilter)."""
+    union = cv2.compare(labels, 0, cv2.CMP_GT)  # type: ignore[call-overload]
+    k_se = 2 * s_se_px + 1
+    if s_se_px > 0:
+        union = cv2.morphologyEx(union, cv2.MORPH_CLOSE, np.ones((k_se, k_se), np.uint8))
+    n, cc, stats, centroids = _components(union)
+    size = image_size_px or (labels.shape[1], labels.shape[0])
+    areas = stats[1:n, 4]
+    big = np.flatnonzero(areas >= t_min_area_px) + 1
+    dropped = 0
+    if prefilter is not None and len(big):
+        ok = prefilter(stats[big], centroids[big] + np.asarray(offset_px, np.float64))
+        dropped = int(len(big) - np.count_nonzero(ok))
+        big = big[ok]
     kept: list[BlobCandidate] = []
-    rejected: list[RejectedBlob] = []
-    for i in range(1, n):
-        x, y, w, h, area = (int(v) for v in stats[i])
-        bbox = (x + ou, y + ov, x + ou + w - 1, y + ov + h - 1)
-        edge = bbox[0] <= 0 or bbox[1] <= 0 or bbox[2] >= width - 1 or bbox[3] >= height - 1
-        if area < t_min_area_px:
-            if area >= max(4, t_min_area_px // 4):  # report near misses, not speckle
-                blob = Blob(
-                    colour,
-                    float(area),
-                    (x + ou + w / 2, y + ov + h / 2),
-                    bbox,
-                    (float(max(w, h)), float(min(w, h))),
-                    0.0,
-                    edge,
-                )
-                rejected.append(RejectedBlob(blob, BlobRejection.TOO_SMALL))
-            continue
-        crop = np.ascontiguousarray((labels[y : y + h, x : x + w] == i).astype(np.uint8))
-        m = cv2.moments(crop, binaryImage=True)
-        (cu, cv), axes, angle = moment_ellipse(m)
-        contours, _ = cv2.findContours(crop, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        outline = max(contours, key=len).reshape(-1, 2).astype(np.float64)
-        contour = outline + np.array([x + ou, y + ov], np.float64)
-        blob = Blob(colour, float(m["m00"]), (cu + x + ou, cv + y + ov), bbox, axes, angle, edge)
-        kept.append(BlobCandidate(blob, contour, crop))
-    return kept, rejected
+    for i in big:
+        x, y, w, h = (int(v) for v in stats[i, :4])
+        comp = (cc[y : y + h, x : x + w] == i).astype(np.uint8)
+        bits = int(np.bitwise_or.reduce(labels[y : y + h, x : x + w][comp > 0], initial=0))
+        for k, name in enumerate(names):
+            if not bits & (1 << k):
+                continue
+            if bits == 1 << k:  # one colour: the component as closed
+                kept.append(_measure(comp, stats[i], name, offset_px, size))
+                continue
+            sub = ((labels[y : y + h, x : x + w] & (1 << k)) > 0).astype(np.uint8) & comp
+            if s_se_px > 0:
+                sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((k_se, k_se), np.uint8))
+            sn, sl, ss, _ = _components(sub)
+            for j in np.flatnonzero(ss[1:sn, 4] >= t_min_area_px) + 1:
+                sx, sy, sw, sh = (int(v) for v in ss[j, :4])
+                part = np.ascontiguousarray((sl[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
+                row = ss[j].copy()
+                row[0] += x
+                row[1] += y
+                kept.append(_measure(part, row, name, offset_px, size))
+    return kept, [], dropped

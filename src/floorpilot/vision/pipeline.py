@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from floorpilot.config import CameraConfig, Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
-from floorpilot.vision.blobs import BlobCandidate, find_blobs
+from floorpilot.vision.blobs import BlobCandidate, Prefilter, find_blobs, find_colour_blobs
 from floorpilot.vision.check import check_frame
 from floorpilot.vision.ellipses import (
     ellipse_overlap,
@@ -220,36 +220,53 @@ def _merge_boxes(boxes: list[Box]) -> list[Box]:
     return merged
 
 
+def _size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
+    """Drop components whose width cannot be a pattern circle's where they are."""
+    p = config.patterns
+
+    def ok(stats: NDArray[np.int32], centroids: NDArray[np.float64]) -> NDArray[np.bool_]:
+        per_m = _expected_width_px(centroids, camera)
+        width = stats[:, 2].astype(np.float64)
+        return np.asarray(
+            (width >= 0.4 * p.small_diameter_m * per_m - 2)
+            & (width <= 1.9 * p.large_diameter_m * per_m + 4)
+        )
+
+    return ok
+
+
 def _refine(
-    frame: Image, boxes: dict[str, list[Box]], thr: Thresholds, config: Config
+    frame: Image, boxes: dict[str, list[Box]], thr: Thresholds, config: Config, camera: CameraModel
 ) -> tuple[dict[str, list[BlobCandidate]], list[RejectedBlob]]:
-    """Full-resolution blobs inside the candidate boxes: HSV and labels once per region
-    (shared by every colour that has boxes there), blobs per colour."""
+    """Full-resolution blobs inside the candidate boxes: HSV, labels and one labelling of
+    all colours per region."""
     det = config.detector
     h, w = frame.shape[:2]
     regions = _merge_boxes([b for bs in boxes.values() for b in bs])
     if sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for b in regions) > 0.5 * w * h:
         regions = [(0, 0, w - 1, h - 1)]  # most of the frame: one full pass is cheaper
+    wanted = 0
+    for name in boxes:
+        wanted |= thr.bit(name)
+    prefilter = _size_prefilter(camera, config)
     found: dict[str, list[BlobCandidate]] = {}
     rejected: list[RejectedBlob] = []
     for u0, v0, u1, v1 in regions:
         labels = label_image(to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1]), thr)
-        for name, colour_boxes in boxes.items():
-            if not any(
-                b[0] <= u1 and u0 <= b[2] and b[1] <= v1 and v0 <= b[3] for b in colour_boxes
-            ):
-                continue
-            mask = colour_mask(labels, thr.bit(name))
-            mask = close_mask(mask, det.s_se_px)
-            kept, rej = find_blobs(
-                mask,
-                name,
-                t_min_area_px=det.t_min_area_px,
-                offset_px=(u0, v0),
-                image_size_px=(w, h),
-            )
-            found.setdefault(name, []).extend(kept)
-            rejected.extend(rej)
+        if wanted != (1 << len(thr.names)) - 1:
+            labels = cv2.bitwise_and(labels, wanted)  # type: ignore[call-overload]
+        kept, rej, _ = find_colour_blobs(
+            labels,
+            thr.names,
+            s_se_px=det.s_se_px,
+            t_min_area_px=det.t_min_area_px,
+            offset_px=(u0, v0),
+            image_size_px=(w, h),
+            prefilter=prefilter,
+        )
+        for c in kept:
+            found.setdefault(c.blob.colour, []).append(c)
+        rejected.extend(rej)
     return found, rejected
 
 
@@ -355,7 +372,7 @@ def _detect_floorpilot(
     elif thr is None:
         sample = np.ascontiguousarray(frame[::4, ::4])
         thr = adaptive_thresholds(to_hsv(sample), config.patterns.colours)
-    candidates, rejected = _refine(frame, boxes, thr, config)
+    candidates, rejected = _refine(frame, boxes, thr, config, camera)
     groupings: list[Grouping] = []
     rejected_groups: list[RejectedGroup] = []
     for cands in candidates.values():
