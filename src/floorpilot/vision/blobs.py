@@ -52,7 +52,7 @@ def _components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.
     n, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
         mask, 8, cv2.CV_32S, cv2.CCL_GRANA
     )
-    return n, labels, stats, centroids
+    return int(n), labels, np.asarray(stats, np.int32), np.asarray(centroids, np.float64)
 
 
 def _measure(
