@@ -14,13 +14,13 @@ from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.vision.blobs import find_blobs
 from floorpilot.vision.ellipses import (
-    ellipse_overlap,
+    ellipse_deviation_px,
     eq17_residual,
     fit_circle,
     fit_circles,
     fit_floor_circle,
 )
-from floorpilot.vision.pipeline import _overlap_needed
+from floorpilot.vision.pipeline import _deviation_allowed_px
 from floorpilot.vision.result import BlobRejection
 from floorpilot.vision.segment import (
     adaptive_thresholds,
@@ -64,7 +64,7 @@ def test_known_ellipse_measured_back(cx, cy, a, ratio, angle_deg):
     if ratio < 0.75:  # rounder rasters have no well-defined axis
         diff = (math.degrees(blob.angle_rad) - angle_deg + 90) % 180 - 90
         assert abs(diff) < 2.0
-    assert ellipse_overlap(kept[0]) > _overlap_needed(blob.axes_px[1])  # passes the shape test
+    assert ellipse_deviation_px(kept[0]) <= _deviation_allowed_px(blob.axes_px[1])  # shape test
     assert eq17_residual(kept[0]) < 0.1
 
 
@@ -72,11 +72,11 @@ def test_shape_tests_reject_a_rectangle_and_a_strip():
     mask = np.zeros((120, 200), np.uint8)
     cv2.rectangle(mask, (40, 30), (120, 80), 255, -1)
     rect = find_blobs(mask, "red", t_min_area_px=10)[0][0]
-    assert ellipse_overlap(rect) < 0.88  # the detector's need at this size
+    assert ellipse_deviation_px(rect) > 2 * _deviation_allowed_px(rect.blob.axes_px[1])
     strip = np.zeros((120, 200), np.uint8)
     cv2.line(strip, (10, 20), (190, 100), 255, 5)
     blob = find_blobs(strip, "red", t_min_area_px=10)[0][0]
-    assert ellipse_overlap(blob) < 0.72
+    assert ellipse_deviation_px(blob) > 2 * _deviation_allowed_px(blob.blob.axes_px[1])
 
 
 def test_too_small_blobs_are_reported():

@@ -2,9 +2,9 @@
 
 * `eq17_residual` — the paper's test: for two boundary points P1, P2 and the foci M, N of the
   blob's ellipse, m1 + n1 = m2 + n2 (equation 17), as a fraction of the major axis.
-* `ellipse_overlap` — floorpilot's shape test: intersection over union of the blob with its
-  ellipse of equal moments; robust to noise and JPEG, and it rejects tape, boxes and blotches
-  that eq. (17) lets through.
+* `ellipse_deviation_px` — floorpilot's shape test: how far the blob's outline strays from
+  its ellipse of equal moments, in pixels; robust to noise and JPEG, and it rejects tape,
+  boxes and blotches that eq. (17) lets through.
 * `fit_floor_circle` — perspective-correct centre: the blob's rim (its moment ellipse, or
   for a circle cut by the image edge the contour points inside the image) back-projected to
   the floor and fitted with a circle. The centroid of an imaged circle is not the image of
@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -26,7 +25,7 @@ from floorpilot.vision.result import Blob
 
 __all__ = [
     "FloorCircle",
-    "ellipse_overlap",
+    "ellipse_deviation_px",
     "ellipse_points_px",
     "eq17_residual",
     "fit_circle",
@@ -66,37 +65,22 @@ def eq17_residual(candidate: BlobCandidate) -> float:
     return abs(total(p1) - total(p2)) / max(2 * a, 1e-9)
 
 
-def ellipse_overlap(candidate: BlobCandidate, *, max_side_px: int = 48) -> float:
-    """Intersection over union of the blob's filled mask and its moment ellipse (computed on
-    a copy reduced to at most `max_side_px` on a side: the ratio does not need more)."""
+def ellipse_deviation_px(candidate: BlobCandidate) -> float:
+    """How far the blob's outline strays from its moment ellipse, in pixels: the rms of each
+    contour point's radial distance to the ellipse, about its mean (the contour runs through
+    boundary pixel centres, half a pixel inside the true edge). About 0.3–0.6 px for an imaged
+    circle, several pixels for a rectangle, strip or blotch of the same moments."""
     blob = candidate.blob
-    mask = candidate.mask
-    u0, v0 = blob.bbox_px[0], blob.bbox_px[1]
-    scale = min(1.0, max_side_px / max(mask.shape))
-    if scale < 1.0:
-        size = (max(1, round(mask.shape[1] * scale)), max(1, round(mask.shape[0] * scale)))
-        mask = cv2.resize(mask, size, interpolation=cv2.INTER_NEAREST)
-    pad = 2
-    filled = cv2.copyMakeBorder(mask, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
-    canvas = np.zeros_like(filled)
-    cx = ((blob.centroid_px[0] - u0 + 0.5) * scale - 0.5 + pad) * 16
-    cy = ((blob.centroid_px[1] - v0 + 0.5) * scale - 0.5 + pad) * 16
-    axes = (round(blob.axes_px[0] / 2 * scale * 16), round(blob.axes_px[1] / 2 * scale * 16))
-    cv2.ellipse(
-        canvas,
-        (round(cx), round(cy)),
-        axes,
-        math.degrees(blob.angle_rad),
-        0,
-        360,
-        1,
-        -1,
-        cv2.LINE_8,
-        4,
-    )
-    inter = cv2.countNonZero(cv2.bitwise_and(canvas, filled))
-    union = cv2.countNonZero(cv2.bitwise_or(canvas, filled))
-    return inter / union if union else 0.0
+    pts = candidate.contour_px
+    a, b = blob.axes_px[0] / 2, blob.axes_px[1] / 2
+    ca, sa = math.cos(blob.angle_rad), math.sin(blob.angle_rad)
+    du, dv = pts[:, 0] - blob.centroid_px[0], pts[:, 1] - blob.centroid_px[1]
+    x, y = du * ca + dv * sa, -du * sa + dv * ca
+    dist = np.hypot(x, y)
+    norm = np.sqrt((x / a) ** 2 + (y / b) ** 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        radial = np.where(norm > 0, dist * (1 - 1 / norm), 0.0)
+    return float(np.std(radial))
 
 
 def fit_circle(points: F64) -> tuple[tuple[float, float], float, float]:

@@ -27,7 +27,7 @@ from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import BlobCandidate, Prefilter, find_blobs, find_colour_blobs
 from floorpilot.vision.check import check_frame
 from floorpilot.vision.ellipses import (
-    ellipse_overlap,
+    ellipse_deviation_px,
     ellipse_points_px,
     eq17_residual,
     fit_circles,
@@ -270,14 +270,10 @@ def _refine(
     return found, rejected
 
 
-def _overlap_needed(minor_px: float) -> float:
-    """Least ellipse overlap for a blob of this minor axis: pixelation and JPEG lower the
-    overlap of small true ellipses; a rectangle of equal moments reaches about 0.85."""
-    if minor_px >= 20:
-        return 0.88
-    if minor_px >= 8:
-        return 0.78
-    return 0.72 if minor_px >= 6 else 0.55
+def _deviation_allowed_px(minor_px: float) -> float:
+    """Largest outline deviation from the moment ellipse for a blob of this minor axis: thin
+    far ellipses are jagged by their pixels; a rectangle or strip deviates by 3 px or more."""
+    return 1.0 + 4.0 / max(minor_px, 1.0)
 
 
 def _size_class(radius_m: float, config: Config) -> CircleSize | None:
@@ -312,12 +308,13 @@ def _rings(
                 out[i] = BlobRejection.WRONG_SIZE
                 continue
             c = cands[i]
-            overlap = ellipse_overlap(c)
-            if overlap < _overlap_needed(c.blob.axes_px[1]):
+            allowed = _deviation_allowed_px(c.blob.axes_px[1])
+            deviation = ellipse_deviation_px(c)
+            if deviation > allowed:
                 out[i] = BlobRejection.NOT_ELLIPSE
                 continue
             shaped.append(i)
-            overlaps.append(overlap)
+            overlaps.append(math.exp(-((deviation / allowed) ** 2) / 2))
         if shaped:
             rims = np.stack([ellipse_points_px(cands[i].blob) for i in shaped])
             ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
