@@ -6,7 +6,15 @@ import importlib
 
 import pytest
 
-PACKAGES = ["floorpilot", "floorpilot.config", "floorpilot.geometry", "floorpilot.patterns"]
+PACKAGES = [
+    "floorpilot",
+    "floorpilot.config",
+    "floorpilot.geometry",
+    "floorpilot.link",
+    "floorpilot.navigation",
+    "floorpilot.patterns",
+    "floorpilot.vision",
+]
 
 
 @pytest.mark.parametrize("name", PACKAGES)

@@ -9,6 +9,7 @@ from floorpilot.cli import (
     camera_cmd,
     config_cmd,
     detect_cmd,
+    link_cmd,
     patterns_cmd,
     sim_cmd,
 )
@@ -26,6 +27,8 @@ app.add_typer(patterns_cmd.app, name="patterns")
 app.add_typer(calibrate_cmd.app, name="calibrate")
 app.add_typer(sim_cmd.app, name="sim")
 app.command("detect")(detect_cmd.detect_command)
+app.add_typer(link_cmd.board_app, name="board")
+app.add_typer(link_cmd.drive_app, name="drive")
 
 
 def main() -> None:
