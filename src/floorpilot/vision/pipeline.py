@@ -288,7 +288,7 @@ def _size_class(radius_m: float, config: Config) -> CircleSize | None:
 
 
 def _rings(
-    cands: list[BlobCandidate], camera: CameraModel, config: Config
+    cands: list[BlobCandidate], camera: CameraModel, config: Config, *, noisy: bool = False
 ) -> list[Ring | BlobRejection]:
     """Shape test, perspective-correct floor circle and size class of every blob, batched:
     one back-projection and one vectorised circle fit for all whole blobs."""
@@ -308,7 +308,8 @@ def _rings(
                 out[i] = BlobRejection.WRONG_SIZE
                 continue
             c = cands[i]
-            allowed = _deviation_allowed_px(c.blob.axes_px[1])
+            # a dark frame's high gain roughens outlines: allow half as much again
+            allowed = _deviation_allowed_px(c.blob.axes_px[1]) * (1.5 if noisy else 1.0)
             deviation = ellipse_deviation_px(c)
             if deviation > allowed:
                 out[i] = BlobRejection.NOT_ELLIPSE
@@ -375,7 +376,8 @@ def _detect_floorpilot(
     for cands in candidates.values():
         unique = _dedupe(cands)
         rings = []
-        for c, ring in zip(unique, _rings(unique, camera, config), strict=True):
+        rings_of = _rings(unique, camera, config, noisy=thr.noisy)
+        for c, ring in zip(unique, rings_of, strict=True):
             if isinstance(ring, Ring):
                 rings.append(ring)
             else:

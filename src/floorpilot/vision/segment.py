@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import cv2
@@ -50,6 +50,12 @@ class Thresholds:
     s_min: tuple[int, ...]  # per colour; 0 for value-segmented colours
     v_gate: tuple[int, ...]  # hue colours: least V; value colours: greatest V
     lut: Image  # (256, 1, 3) uint8 tables for H, S, V
+    median_v: float = 255.0  # the frame's median brightness (255: not measured)
+
+    @property
+    def noisy(self) -> bool:
+        """A dark frame (high camera gain): outlines are rougher."""
+        return self.median_v < 80
 
     def bit(self, colour: str) -> int:
         return 1 << self.names.index(colour)
@@ -140,7 +146,7 @@ def adaptive_thresholds(hsv: Image, colours: Mapping[str, ColourSpec]) -> Thresh
         floor_s = _percentile(hist, 0.75) if float(hist.sum()) > 16 else 0.0
         s_mins.append(int(min(spec.s_min, max(25.0, floor_s + 25.0))))
         gates.append(v_gate)
-    return thresholds_from(colours, s_mins, gates)
+    return replace(thresholds_from(colours, s_mins, gates), median_v=median_v)
 
 
 def label_image(hsv: Image, thresholds: Thresholds) -> Image:
