@@ -385,16 +385,7 @@ def _detect_floorpilot(
         g, rg = group_metric(rings, config.patterns, config.detector, camera)
         groupings += g
         rejected_groups += rg
-    patterns = tuple(sorted((measure_grouping(g) for g in groupings), key=lambda p: p.d_l_m))
-    return FrameResult(
-        w,
-        h,
-        "floorpilot",
-        patterns,
-        rejected_blobs=tuple(rejected),
-        rejected_groups=tuple(rejected_groups),
-        thresholds=thr,
-    )
+    return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
 
 
 def _dedupe(cands: list[BlobCandidate]) -> list[BlobCandidate]:
@@ -428,6 +419,27 @@ def _detect_tracked(
     return replace(result, tracked=True) if got == want else None
 
 
+def _result(
+    size: tuple[int, int],
+    mode: str,
+    groupings: list[Grouping],
+    rejected: list[RejectedBlob],
+    rejected_groups: list[RejectedGroup],
+    thr: Thresholds,
+) -> FrameResult:
+    """Measure the groupings (Step 5) and assemble the frame's result, nearest first."""
+    patterns = tuple(sorted((measure_grouping(g) for g in groupings), key=lambda p: p.d_l_m))
+    return FrameResult(
+        size[0],
+        size[1],
+        mode,
+        patterns,
+        rejected_blobs=tuple(rejected),
+        rejected_groups=tuple(rejected_groups),
+        thresholds=thr,
+    )
+
+
 # ---- paper mode -----------------------------------------------------------------------------
 
 
@@ -458,12 +470,4 @@ def _detect_paper(frame: Image, config: Config, camera: CameraModel) -> FrameRes
         g, rg = group_paper(rings, det, (w, h))
         groupings += g
         rejected_groups += rg
-    patterns = tuple(sorted((measure_grouping(g) for g in groupings), key=lambda p: p.d_l_m))
-    return FrameResult(
-        w,
-        h,
-        "paper",
-        patterns,
-        rejected_blobs=tuple(rejected),
-        rejected_groups=tuple(rejected_groups),
-    )
+    return _result((w, h), "paper", groupings, rejected, rejected_groups, thr)
