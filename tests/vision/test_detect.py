@@ -110,6 +110,8 @@ def test_json_schema():
         ("not an image", FrameIssue.BAD_SHAPE),
         (np.zeros((480, 640, 3), np.uint8), FrameIssue.TOO_DARK),
         (np.full((480, 640, 3), 255, np.uint8), FrameIssue.TOO_BRIGHT),
+        (np.full((2, 2, 3), 128, np.uint8), FrameIssue.TOO_SMALL),
+        (np.full((480, 8, 3), 128, np.uint8), FrameIssue.TOO_SMALL),
     ],
 )
 def test_bad_frames_give_a_reason_not_an_exception(frame, issue):
@@ -117,6 +119,14 @@ def test_bad_frames_give_a_reason_not_an_exception(frame, issue):
     assert result.issue is issue
     assert result.patterns == ()
     assert result.to_dict()["patterns"] == []
+
+
+@pytest.mark.parametrize("shape", [(32, 32, 3), (40, 3000, 3), (3000, 40, 3), (33, 47, 3)])
+def test_odd_sizes_never_raise(shape):
+    frame = np.random.default_rng(1).integers(60, 200, shape, dtype=np.uint8)
+    for cfg in (CFG, load_config(overrides={"detector.mode": "paper"})):
+        result = detect(frame, cfg)
+        assert result.issue in (FrameIssue.NONE, FrameIssue.INTERNAL_ERROR)
 
 
 def test_noise_frame_finds_nothing_and_does_not_crash():

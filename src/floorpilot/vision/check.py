@@ -12,6 +12,7 @@ from floorpilot.vision.result import FrameIssue
 __all__ = ["check_frame"]
 
 _DARK_V, _BRIGHT_V = 6, 250  # mean value (0–255) beyond which nothing can be seen
+_MIN_SIDE_PX = 32
 
 
 def check_frame(frame: Any) -> FrameIssue:
@@ -26,6 +27,8 @@ def check_frame(frame: Any) -> FrameIssue:
         return FrameIssue.BAD_DTYPE
     if frame.ndim != 3 or frame.shape[2] != 3:
         return FrameIssue.BAD_SHAPE
+    if frame.shape[0] < _MIN_SIDE_PX or frame.shape[1] < _MIN_SIDE_PX:
+        return FrameIssue.TOO_SMALL
     small = frame[::16, ::16]
     mean = float(np.mean(cv2.cvtColor(np.ascontiguousarray(small), cv2.COLOR_BGR2GRAY)))
     if mean < _DARK_V:

@@ -106,16 +106,24 @@ def detect(
             w, h, det.mode, issue=issue, image=image, time_ms=1e3 * (time.perf_counter() - t0)
         )
     h, w = frame.shape[:2]
-    if det.mode == "paper":
-        camera = _camera(config.camera, "paper", (w, h))
-        result = _detect_paper(frame, config, camera)
-    else:
-        camera = _camera(config.camera, config.camera.model, (w, h))
-        tracked = None
-        if previous is not None and previous.patterns and previous.issue is FrameIssue.NONE:
-            tracked = _detect_tracked(frame, config, camera, previous)
-        result = tracked if tracked is not None else _detect_floorpilot(frame, config, camera, None)
+    try:
+        result = _search(frame, config, previous, (w, h))
+    except cv2.error as exc:  # an input OpenCV refuses part-way: a value, not a crash
+        message = str(exc).strip().splitlines()[-1] if str(exc).strip() else repr(exc)
+        result = FrameResult(w, h, det.mode, issue=FrameIssue.INTERNAL_ERROR, error=message)
     return replace(result, image=image, time_ms=1e3 * (time.perf_counter() - t0))
+
+
+def _search(
+    frame: Image, config: Config, previous: FrameResult | None, size: tuple[int, int]
+) -> FrameResult:
+    if config.detector.mode == "paper":
+        return _detect_paper(frame, config, _camera(config.camera, "paper", size))
+    camera = _camera(config.camera, config.camera.model, size)
+    tracked = None
+    if previous is not None and previous.patterns and previous.issue is FrameIssue.NONE:
+        tracked = _detect_tracked(frame, config, camera, previous)
+    return tracked if tracked is not None else _detect_floorpilot(frame, config, camera, None)
 
 
 @functools.lru_cache(maxsize=32)

@@ -41,6 +41,8 @@ class FrameIssue(StrEnum):
     BAD_SHAPE = "bad_shape"  # not (H, W, 3) BGR (or (H, W) grey, which has no colour)
     TOO_DARK = "too_dark"  # nearly all black: nothing can be seen
     TOO_BRIGHT = "too_bright"  # nearly all white: washed out
+    TOO_SMALL = "too_small"  # under 32 × 32 pixels: no pattern can be resolved
+    INTERNAL_ERROR = "internal_error"  # OpenCV refused the frame part-way (see `error`)
 
 
 class BlobRejection(StrEnum):
@@ -152,6 +154,7 @@ class FrameResult:
     time_ms: float = 0.0
     image: str | None = None
     tracked: bool = False  # found by searching only around the previous frame's patterns
+    error: str | None = None  # with INTERNAL_ERROR: what OpenCV said
     rejected_blobs: tuple[RejectedBlob, ...] = field(default=(), repr=False)
     rejected_groups: tuple[RejectedGroup, ...] = field(default=(), repr=False)
     thresholds: Thresholds | None = field(default=None, repr=False, compare=False)
