@@ -10,6 +10,7 @@ PACKAGES = [
     "floorpilot",
     "floorpilot.config",
     "floorpilot.geometry",
+    "floorpilot.io",
     "floorpilot.link",
     "floorpilot.navigation",
     "floorpilot.patterns",

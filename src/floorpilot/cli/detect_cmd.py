@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any
@@ -16,6 +15,7 @@ from rich.table import Table
 from floorpilot.cli.common import ConfigOpt, SetOpt, console, fail, load_cli_config
 from floorpilot.config import Config
 from floorpilot.geometry.measures import Travel
+from floorpilot.io import FrameStatus, SourceEvent, SourceSpecError, open_source
 from floorpilot.vision import FrameResult, detect
 from floorpilot.vision.overlay import draw_overlay
 
@@ -170,34 +170,39 @@ def _live(
     travel: Travel,
     track: bool,
 ) -> None:
-    capture = cv2.VideoCapture(int(source) if source.isdigit() else source)
-    if not capture.isOpened():
-        fail(f"--camera: cannot open {source!r}")
-    previous, n, misses = None, 0, 0
+    """Detect on a live source; reconnects are reported once per change, the end stops."""
     try:
-        while frames <= 0 or n < frames:
-            ok, frame = capture.read()
-            if not ok:
-                misses += 1
-                if misses > 20:
-                    console.print("stream ended", markup=False)
-                    break
-                time.sleep(0.05)
-                continue
-            misses = 0
-            result = detect(frame, cfg, previous=previous if track else None, image=f"frame{n}")
-            _emit(
-                frame,
-                result,
-                cfg,
-                as_json=as_json,
-                overlay=overlay,
-                stem=f"frame{n:06d}",
-                route=route,
-                travel=travel,
-            )
-            previous, n = result, n + 1
+        camera = open_source(source)
+    except SourceSpecError as exc:
+        fail(f"--camera: {exc}")
+    previous, n, last_status = None, 0, None
+    try:
+        with camera:
+            while frames <= 0 or n < frames:
+                got = camera.read(timeout_s=1.0)
+                if isinstance(got, SourceEvent):
+                    if got.terminal:
+                        if got.status is FrameStatus.ENDED:
+                            console.print("stream ended", markup=False)
+                            break
+                        fail(f"--camera: {got.detail or got.status.value}")
+                    if got.status is not last_status:
+                        console.print(f"camera: {got.detail or got.status.value}", markup=False)
+                        last_status = got.status
+                    continue
+                last_status = None
+                name = got.label or f"frame{got.index}"
+                result = detect(got.image, cfg, previous=previous if track else None, image=name)
+                _emit(
+                    got.image,
+                    result,
+                    cfg,
+                    as_json=as_json,
+                    overlay=overlay,
+                    stem=f"frame{got.index:06d}",
+                    route=route,
+                    travel=travel,
+                )
+                previous, n = result, n + 1
     except KeyboardInterrupt:
         pass
-    finally:
-        capture.release()
