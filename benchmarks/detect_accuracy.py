@@ -1,0 +1,649 @@
+"""Detection accuracy: recall, precision and measurement errors per light class and floor.
+
+    python benchmarks/detect_accuracy.py [--frames N] [--write-docs] [--dump DIR]
+
+Cells: the five light classes × clean and harsh floors, N seeded frames each (default 100;
+`benchmarks/_frames.py`: the robot 0.5–2.5 m behind a random pattern, ±15° heading noise,
+pan 0 or ±20°), each frame run through floorpilot mode (default) and paper mode.
+
+Ground truth (from the renderer, in the robot frame):
+
+* a truth pattern is *expected* when it is fully in view and its small circle(s) cover at
+  least ``detector.t_min_area_px`` pixels (the rim projected with the camera model, shoelace
+  area, as `floorpilot.geometry.coverage.circle_image`);
+* a detection is *correct* when its kind and colour match an expected pattern whose
+  reference circle lies within max(0.1 m, 5 % of its range) of the detected `position_m`;
+  detections and expected patterns are paired one to one, nearest first;
+* a detection that matches (kind, colour, tolerance) only a pattern that is partly in view
+  or too small to be expected is *neutral*: neither a true nor a false positive;
+* every other detection is a false positive (a second detection of an already matched
+  pattern included);
+* recall = correct / expected, precision = correct / (detections − neutral).
+
+Errors of correct detections, medians: D_L as % of the true range, A_L in degrees, θ_R
+(equation 5, path patterns) in degrees against θ_R of the true circles
+(`floorpilot.geometry.measures.theta_r_rad`); "dir ok" is the share of correct path
+detections whose travel direction (small circle nearer = outbound) is right, and "turn" the
+median error of `turn_rad` against `travel_turn_rad` of the true circles in that direction.
+
+`--dump DIR` writes annotated PNGs of frames where floorpilot mode misses or adds patterns:
+expected truth circles green, other truth yellow, missed patterns red, detections magenta.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from _frames import (
+    FrameSpec,
+    camera_for,
+    command_line,
+    detector_config,
+    detector_version,
+    load_frames,
+    machine_line,
+    pan_deg_of,
+    write_doc_section,
+)
+from rich.console import Console
+from rich.progress import Progress
+from rich.table import Table
+
+import floorpilot
+from floorpilot.geometry.coverage import circle_image
+from floorpilot.geometry.measures import Travel, theta_r_rad, travel_turn_rad, wrap_angle_rad
+from floorpilot.patterns.layout import CircleSize, PatternKind
+from floorpilot.sim.truth import PatternTruth, Visibility
+
+MODES = ("floorpilot", "paper")
+BRIGHT_CLASSES = ("full", "bright", "medium")
+RECALL_GOALS = {"full": 99.0, "bright": 99.0, "medium": 99.0, "dim": 97.0, "dark": 90.0}
+PRECISION_GOAL = 99.5
+ERROR_GOALS = {"D_L": 1.0, "A_L": 0.5, "θ_R": 2.0}
+
+
+def tolerance_m(range_m: float) -> float:
+    return max(0.1, 0.05 * range_m)
+
+
+@dataclass
+class Cell:
+    frames: int = 0
+    expected: int = 0
+    correct: int = 0
+    detections: int = 0
+    neutral: int = 0
+    false_pos: int = 0
+    d_l: list[float] = field(default_factory=list)
+    a_l: list[float] = field(default_factory=list)
+    theta_r: list[float] = field(default_factory=list)
+    turn: list[float] = field(default_factory=list)
+    direction_ok: list[bool] = field(default_factory=list)
+    ms: list[float] = field(default_factory=list)
+    misses: Counter[str] = field(default_factory=Counter)
+    fps: Counter[str] = field(default_factory=Counter)
+    miss_circles: Counter[str] = field(default_factory=Counter)
+
+    def add(self, other: Cell) -> None:
+        for name in ("frames", "expected", "correct", "detections", "neutral", "false_pos"):
+            setattr(self, name, getattr(self, name) + getattr(other, name))
+        for name in ("d_l", "a_l", "theta_r", "turn", "direction_ok", "ms"):
+            getattr(self, name).extend(getattr(other, name))
+        self.misses.update(other.misses)
+        self.fps.update(other.fps)
+        self.miss_circles.update(other.miss_circles)
+
+    @property
+    def recall(self) -> float:
+        return 100.0 * self.correct / self.expected if self.expected else math.nan
+
+    @property
+    def precision(self) -> float:
+        counted = self.detections - self.neutral
+        return 100.0 * self.correct / counted if counted else math.nan
+
+
+def small_area_px(p: PatternTruth, camera: Any) -> float:
+    """Image area of the pattern's smallest small circle, px."""
+    areas = [
+        circle_image(camera, c.robot_xy_m[0], c.diameter_m, c.robot_xy_m[1]).area_px
+        for c in p.circles
+        if c.size is CircleSize.SMALL
+    ]
+    return min(areas) if areas else 0.0
+
+
+def truth_measures(p: PatternTruth) -> tuple[float | None, Travel | None, float | None]:
+    """θ_R, travel direction and turn of a true path pattern (None for home/destination)."""
+    if p.kind is not PatternKind.PATH:
+        return None, None, None
+    small = next(c for c in p.circles if c.size is CircleSize.SMALL).robot_xy_m
+    large = next(c for c in p.circles if c.size is CircleSize.LARGE).robot_xy_m
+    d_l, d_s = math.hypot(*large), math.hypot(*small)
+    d_s2l = math.hypot(large[0] - small[0], large[1] - small[1])
+    travel = Travel.OUTBOUND if d_s < d_l else Travel.INBOUND
+    return theta_r_rad(d_l, d_s, d_s2l), travel, travel_turn_rad(large, small, travel)
+
+
+@dataclass
+class FrameOutcome:
+    cell: Cell
+    missed: list[tuple[PatternTruth, str]]
+    false: list[tuple[Any, str]]
+
+
+def classify_truth(frame: Any, t_min_area_px: int) -> tuple[list[PatternTruth], list[PatternTruth]]:
+    """(expected, seen but not expected) truth patterns of a frame."""
+    camera = camera_for(pan_deg_of(frame))
+    expected, other = [], []
+    for p in frame.truth.patterns:
+        if p.visibility is Visibility.OUT:
+            continue
+        if p.visibility is Visibility.FULL and small_area_px(p, camera) >= t_min_area_px:
+            expected.append(p)
+        else:
+            other.append(p)
+    return expected, other
+
+
+def dist(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def visibility_word(p: PatternTruth) -> str:
+    return "partial" if p.visibility is Visibility.PARTIAL else "too small"
+
+
+def _rim_box(c: Any, camera: Any) -> tuple[float, float, float, float] | None:
+    t = np.linspace(0.0, math.tau, 32, endpoint=False)
+    r = c.diameter_m / 2
+    rim = np.column_stack([c.robot_xy_m[0] + r * np.cos(t), c.robot_xy_m[1] + r * np.sin(t)])
+    uv = camera.ground_to_pixel(rim).uv_px
+    if not np.all(np.isfinite(uv)):
+        return None
+    return (
+        float(uv[:, 0].min()),
+        float(uv[:, 1].min()),
+        float(uv[:, 0].max()),
+        float(uv[:, 1].max()),
+    )
+
+
+def circle_states(p: PatternTruth, result: Any, camera: Any) -> str:
+    """What became of each circle of a missed pattern, from the result's public rejection
+    lists: in a pattern, in a rejected grouping (why), a rejected blob (why), or nothing.
+    Diagnostic only; tolerant of changes to those lists."""
+    out = []
+    for c in p.circles:
+        box = _rim_box(c, camera)
+        state = "not reported"
+        if box is not None and c.centre_px is not None:
+            u, v = c.centre_px
+
+            def inside(b: Any, u: float = u, v: float = v) -> bool:
+                return bool(b[0] - 1 <= u <= b[2] + 1 and b[1] - 1 <= v <= b[3] + 1)
+
+            try:
+                if any(
+                    inside(dc.bbox_px)
+                    for d in result.patterns
+                    for dc in d.circles
+                    if d.colour == p.route
+                ):
+                    state = "in other pattern"
+                elif any(
+                    g.colour == p.route and any(inside(box, *xy) for xy in g.centroids_px)
+                    for g in getattr(result, "rejected_groups", ())
+                ):
+                    g = next(
+                        g
+                        for g in result.rejected_groups
+                        if g.colour == p.route and any(inside(box, *xy) for xy in g.centroids_px)
+                    )
+                    state = f"group {g.reason.value}"
+                else:
+                    rb = next(
+                        (
+                            r
+                            for r in getattr(result, "rejected_blobs", ())
+                            if r.blob.colour == p.route and inside(r.blob.bbox_px)
+                        ),
+                        None,
+                    )
+                    if rb is not None:
+                        state = f"blob {rb.reason.value}"
+            except (AttributeError, TypeError, ValueError):
+                state = "?"
+        out.append(f"{c.size.value} {state}")
+    return ", ".join(out)
+
+
+def evaluate(
+    result: Any, expected: list[PatternTruth], other: list[PatternTruth], camera: Any
+) -> FrameOutcome:
+    cell = Cell(frames=1, expected=len(expected), detections=len(result.patterns))
+    cell.ms.append(result.time_ms)
+    dets = list(result.patterns)
+    pairs = []
+    for i, d in enumerate(dets):
+        for j, p in enumerate(expected):
+            if d.kind is p.kind and d.colour == p.route:
+                gap = dist(d.position_m, p.robot_xy_m)
+                if gap <= tolerance_m(math.hypot(*p.robot_xy_m)):
+                    pairs.append((gap, i, j))
+    used_d, used_t = set(), set()
+    for _, i, j in sorted(pairs):
+        if i in used_d or j in used_t:
+            continue
+        used_d.add(i)
+        used_t.add(j)
+        d, p = dets[i], expected[j]
+        cell.correct += 1
+        r = math.hypot(*p.robot_xy_m)
+        cell.d_l.append(100.0 * abs(d.d_l_m - r) / r)
+        cell.a_l.append(
+            abs(
+                math.degrees(
+                    wrap_angle_rad(d.a_l_rad - math.atan2(p.robot_xy_m[1], p.robot_xy_m[0]))
+                )
+            )
+        )
+        theta, travel, turn = truth_measures(p)
+        if theta is not None and d.theta_r_rad is not None:
+            cell.theta_r.append(abs(math.degrees(d.theta_r_rad - theta)))
+        if travel is not None:
+            cell.direction_ok.append(d.direction is travel)
+            if d.direction is travel and d.turn_rad is not None and turn is not None:
+                cell.turn.append(abs(math.degrees(wrap_angle_rad(d.turn_rad - turn))))
+    everything = expected + other
+    false: list[tuple[Any, str]] = []
+    for i, d in enumerate(dets):
+        if i in used_d:
+            continue
+        same = [
+            p
+            for p in everything
+            if p.kind is d.kind
+            and p.route == d.colour
+            and dist(d.position_m, p.robot_xy_m) <= tolerance_m(math.hypot(*p.robot_xy_m))
+        ]
+        if any(p in other for p in same):
+            cell.neutral += 1
+            continue
+        cell.false_pos += 1
+        near = min(everything, key=lambda p: dist(d.position_m, p.robot_xy_m), default=None)
+        gap = math.inf if near is None else dist(d.position_m, near.robot_xy_m)
+        if same:
+            why = "duplicate"
+        elif near is not None and gap <= tolerance_m(math.hypot(*near.robot_xy_m)):
+            state = "" if near in expected else f"{visibility_word(near)} "
+            why = f"{state}{near.route} {near.kind.value} seen as {d.colour} {d.kind.value}"
+        elif near is not None and near.route == d.colour and gap <= 0.6:
+            seen = "" if near.kind is d.kind else f"{near.kind.value} seen as "
+            why = f"{seen}{d.colour} {d.kind.value} misplaced (≤ 0.6 m)"
+        else:
+            why = f"phantom {d.colour} {d.kind.value} (no pattern near)"
+        cell.fps[why] += 1
+        false.append((d, why))
+    missed: list[tuple[PatternTruth, str]] = []
+    for j, p in enumerate(expected):
+        if j in used_t:
+            continue
+        r = math.hypot(*p.robot_xy_m)
+        near = [d for d in dets if dist(d.position_m, p.robot_xy_m) <= max(0.6, 3 * tolerance_m(r))]
+        if any(d.colour == p.route and d.kind is p.kind for d in near):
+            why = f"{p.kind.value} found but misplaced"
+        elif any(d.colour == p.route for d in near):
+            k = next(d.kind.value for d in near if d.colour == p.route)
+            why = f"{p.kind.value} seen as {k}"
+        else:
+            why = f"{p.kind.value} not found"
+            cell.miss_circles[f"{p.kind.value}: {circle_states(p, result, camera)}"] += 1
+        band = "< 1 m" if r < 1 else "1–2 m" if r < 2 else "2–3 m" if r < 3 else "≥ 3 m"
+        cell.misses[f"{why} ({band})"] += 1
+        missed.append((p, why))
+    return FrameOutcome(cell, missed, false)
+
+
+def median(xs: list[float]) -> float:
+    return statistics.median(xs) if xs else math.nan
+
+
+def fmt(x: float, digits: int = 2) -> str:
+    return "—" if not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+HEAD = [
+    "light",
+    "floor",
+    "mode",
+    "frames",
+    "expected",
+    "recall %",
+    "detections",
+    "precision %",
+    "FP",
+    "neutral",
+    "D_L err %",
+    "A_L err °",
+    "θ_R err °",
+    "dir ok %",
+    "turn err °",
+    "ms",
+]
+
+
+def row(light: str, floor: str, mode: str, c: Cell) -> list[str]:
+    direction = 100.0 * sum(c.direction_ok) / len(c.direction_ok) if c.direction_ok else math.nan
+    return [
+        light,
+        floor,
+        mode,
+        str(c.frames),
+        str(c.expected),
+        fmt(c.recall, 1),
+        str(c.detections),
+        fmt(c.precision, 1),
+        str(c.false_pos),
+        str(c.neutral),
+        fmt(median(c.d_l)),
+        fmt(median(c.a_l)),
+        fmt(median(c.theta_r)),
+        fmt(direction, 1),
+        fmt(median(c.turn)),
+        fmt(median(c.ms)),
+    ]
+
+
+def pooled(
+    cells: dict[tuple[str, str, str], Cell],
+    mode: str,
+    light: str | None = None,
+    floor: str | None = None,
+) -> Cell:
+    out = Cell()
+    for (lc, fl, m), c in cells.items():
+        if m == mode and light in (None, lc) and floor in (None, fl):
+            out.add(c)
+    return out
+
+
+def goals(
+    cells: dict[tuple[str, str, str], Cell], floors: list[str], lights: list[str]
+) -> list[tuple[str, str, bool]]:
+    out = []
+    for lc in lights:
+        total = pooled(cells, "floorpilot", light=lc)
+        per = ", ".join(
+            f"{fl} {fmt(pooled(cells, 'floorpilot', lc, fl).recall, 1)}" for fl in floors
+        )
+        goal = RECALL_GOALS[lc]
+        out.append(
+            (
+                f"recall, {lc}: ≥ {goal:g} %",
+                f"{fmt(total.recall, 1)} % ({per})",
+                total.recall >= goal,
+            )
+        )
+        if lc in BRIGHT_CLASSES:
+            per = ", ".join(
+                f"{fl} {fmt(pooled(cells, 'floorpilot', lc, fl).precision, 1)}" for fl in floors
+            )
+            out.append(
+                (
+                    f"precision, {lc}: ≥ {PRECISION_GOAL:g} %",
+                    f"{fmt(total.precision, 1)} % ({per})",
+                    total.precision >= PRECISION_GOAL,
+                )
+            )
+    allc = pooled(cells, "floorpilot")
+    for name, values, unit in (
+        ("D_L", allc.d_l, "%"),
+        ("A_L", allc.a_l, "°"),
+        ("θ_R", allc.theta_r, "°"),
+    ):
+        m = median(values)
+        out.append(
+            (
+                f"median {name} error: ≤ {ERROR_GOALS[name]:g} {unit}",
+                f"{fmt(m)} {unit}",
+                m <= ERROR_GOALS[name],
+            )
+        )
+    return out
+
+
+# ---- failure images -----------------------------------------------------------------------
+
+
+def draw_failure(
+    image: np.ndarray,
+    frame: Any,
+    expected: list[PatternTruth],
+    other: list[PatternTruth],
+    outcome: FrameOutcome,
+    result: Any,
+) -> np.ndarray:
+    out = image.copy()
+    camera = camera_for(pan_deg_of(frame))
+    t = np.linspace(0.0, math.tau, 48, endpoint=False)
+    missed = [p for p, _ in outcome.missed]
+    for p in expected + other:
+        colour = (0, 0, 255) if p in missed else (0, 200, 0) if p in expected else (0, 220, 220)
+        for c in p.circles:
+            r = c.diameter_m / 2
+            rim = np.column_stack(
+                [c.robot_xy_m[0] + r * np.cos(t), c.robot_xy_m[1] + r * np.sin(t)]
+            )
+            uv = camera.ground_to_pixel(rim).uv_px
+            if np.all(np.isfinite(uv)):
+                cv2.polylines(out, [np.round(uv).astype(np.int32)], True, colour, 1, cv2.LINE_AA)
+    for d in result.patterns:
+        for c in d.circles:
+            u0, v0, u1, v1 = c.bbox_px
+            cv2.rectangle(out, (u0, v0), (u1, v1), (255, 0, 255), 1)
+        u0, v0 = d.circles[0].bbox_px[:2]
+        cv2.putText(
+            out,
+            f"{d.colour[0]}{d.kind.value[0]} {d.d_l_m:.2f}",
+            (u0, max(10, v0 - 3)),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4,
+            (255, 0, 255),
+            1,
+            cv2.LINE_AA,
+        )
+    lines = [f"{frame.floor_kind} {frame.light} lux {frame.lux:.0f} pan {pan_deg_of(frame):g}"]
+    lines += [
+        f"MISS {p.route} {p.kind.value} r={math.hypot(*p.robot_xy_m):.2f}: {w}"
+        for p, w in outcome.missed
+    ]
+    lines += [f"FP {d.colour} {d.kind.value} D_L={d.d_l_m:.2f}: {w}" for d, w in outcome.false]
+    for k, text in enumerate(lines):
+        cv2.putText(
+            out, text, (4, 14 + 14 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 3, cv2.LINE_AA
+        )
+        cv2.putText(
+            out,
+            text,
+            (4, 14 + 14 * k),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4,
+            (255, 255, 255),
+            1,
+            cv2.LINE_AA,
+        )
+    return out
+
+
+# ---- output -------------------------------------------------------------------------------
+
+
+def failure_rows(
+    cells: dict[tuple[str, str, str], Cell],
+    lights: list[str],
+    floors: list[str],
+    mode: str = "floorpilot",
+    top: int = 4,
+) -> list[list[str]]:
+    rows = []
+    for lc in lights:
+        for fl in floors:
+            c = cells[(lc, fl, mode)]
+            misses = "; ".join(f"{n}× {k}" for k, n in c.misses.most_common(top)) or "—"
+            fps = "; ".join(f"{n}× {k}" for k, n in c.fps.most_common(top)) or "—"
+            circles = "; ".join(f"{n}× {k}" for k, n in c.miss_circles.most_common(top)) or "—"
+            rows.append([lc, fl, misses, circles, fps])
+    return rows
+
+
+def markdown(
+    cells: dict[tuple[str, str, str], Cell],
+    lights: list[str],
+    floors: list[str],
+    per_cell: int,
+    argv: list[str],
+    wall_s: float,
+    floor_kinds: str,
+    version: str,
+    frames_note: str,
+) -> str:
+    lines = [
+        "## Accuracy",
+        "",
+        "```sh",
+        command_line("detect_accuracy.py", argv),
+        "```",
+        "",
+        f"{per_cell} seeded 640×480 frames per cell (light class × floor; harsh floors: "
+        f"{floor_kinds}), the robot 0.5–2.5 m behind a random pattern, ±15° heading noise, "
+        "pan 0 or ±20°. *Expected*: a truth pattern fully in view whose small circle covers "
+        "≥ `detector.t_min_area_px` px. *Correct*: kind and colour right and within "
+        "max(0.1 m, 5 % of range) of the true reference circle, paired one to one. "
+        "Detections that match only a partly visible or too-small real pattern are *neutral* "
+        "(neither true nor false positives); duplicates are false positives. Recall = correct "
+        "/ expected; precision = correct / (detections − neutral). Errors are medians over "
+        "correct detections: D_L in % of range, A_L and θ_R (path patterns) in degrees; "
+        "dir ok = correct path detections with the right travel direction; turn = signed "
+        "turn error where the direction is right; ms = median `FrameResult.time_ms`.",
+        "",
+        f"Machine: {machine_line()}; {version}. Run time {wall_s:.0f} s; {frames_note}.",
+        "",
+        "| " + " | ".join(HEAD) + " |",
+        "|---|---|---|" + "---:|" * (len(HEAD) - 3),
+    ]
+    for mode in MODES:
+        for lc in lights:
+            for fl in floors:
+                lines.append("| " + " | ".join(row(lc, fl, mode, cells[(lc, fl, mode)])) + " |")
+        lines.append("| " + " | ".join(row("all", "all", mode, pooled(cells, mode))) + " |")
+    lines += ["", "Goals (floorpilot mode):", "", "| goal | measured | |", "|---|---|---|"]
+    for name, value, ok in goals(cells, floors, lights):
+        lines.append(f"| {name} | {value} | {'met' if ok else '**missed**'} |")
+    lines += [
+        "",
+        "Where floorpilot mode misses (expected patterns, by true range), what became of the "
+        "circles of patterns it did not find at all (from `FrameResult.rejected_blobs` / "
+        "`rejected_groups`: a rejected grouping or blob and its reason, a circle used in "
+        "another pattern, or *not reported*: a circle kept without a partner, or never "
+        "segmented), and what its false positives are (most common "
+        "first; *partial* / *too small*: a real pattern that was not expected):",
+        "",
+        "| light | floor | misses | circles of patterns not found | false positives |",
+        "|---|---|---|---|---|",
+    ]
+    for r in failure_rows(cells, lights, floors):
+        lines.append("| " + " | ".join(r) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=100, help="frames per cell")
+    parser.add_argument("--seed", type=int, default=2024)
+    parser.add_argument("--write-docs", action="store_true", help="refresh the docs section")
+    parser.add_argument("--dump", type=Path, default=None, help="folder for failure PNGs")
+    parser.add_argument("--dump-max", type=int, default=4, help="failure PNGs per cell")
+    args = parser.parse_args()
+    console = Console(width=max(Console().width, 200))
+    cv2.setNumThreads(1)
+    version = detector_version()  # the sources imported now are the ones measured
+    console.print(version)
+    t0 = time.perf_counter()
+    spec = FrameSpec(frames_per_cell=args.frames, seed=args.seed)
+    lights, floors = list(spec.lights), list(spec.floors)
+    cells = {(lc, fl, m): Cell() for lc in lights for fl in floors for m in MODES}
+    dumped: Counter[tuple[str, str]] = Counter()
+    if args.dump is not None:
+        args.dump.mkdir(parents=True, exist_ok=True)
+    t_min = detector_config().detector.t_min_area_px
+    with Progress(console=console) as progress:
+        frames = load_frames(spec, progress=progress, quiet=True)
+        task = progress.add_task("detecting", total=len(frames))
+        for f, image in frames.images():
+            expected, other = classify_truth(f, t_min)
+            for mode in MODES:
+                result = floorpilot.detect(image, detector_config(mode, pan_deg_of(f)))
+                outcome = evaluate(result, expected, other, camera_for(pan_deg_of(f)))
+                cells[(f.light, f.floor, mode)].add(outcome.cell)
+                bad = outcome.missed or outcome.false
+                key = (f.light, f.floor)
+                if mode == "floorpilot" and bad and args.dump and dumped[key] < args.dump_max:
+                    dumped[key] += 1
+                    name = f"{f.light}-{f.floor}-{f.index:05d}.png"
+                    cv2.imwrite(
+                        str(args.dump / name),
+                        draw_failure(image, f, expected, other, outcome, result),
+                    )
+            progress.advance(task)
+    wall = time.perf_counter() - t0
+    kinds = sorted({f.floor_kind for f in frames.frames if f.floor == "harsh"})
+    table = Table(title=f"detection accuracy, {args.frames} frames per cell, 640×480")
+    for h in HEAD:
+        table.add_column(h, justify="left" if h in ("light", "floor", "mode") else "right")
+    for mode in MODES:
+        for lc in lights:
+            for fl in floors:
+                table.add_row(*row(lc, fl, mode, cells[(lc, fl, mode)]))
+        table.add_row(*row("all", "all", mode, pooled(cells, mode)))
+        table.add_section()
+    console.print(table)
+    for name, value, ok in goals(cells, floors, lights):
+        console.print(f"goal {name}: {value} — {'[green]met' if ok else '[red]missed'}")
+    fails = Table(title="floorpilot mode: misses (by true range) and false positives")
+    for h in ("light", "floor", "misses", "circles of patterns not found", "false positives"):
+        fails.add_column(h)
+    for r in failure_rows(cells, lights, floors):
+        fails.add_row(*r)
+    console.print(fails)
+    console.print(f"run time {wall:.0f} s; {frames.describe()}")
+    if args.write_docs:
+        write_doc_section(
+            "detect_accuracy",
+            markdown(
+                cells,
+                lights,
+                floors,
+                args.frames,
+                sys.argv[1:],
+                wall,
+                ", ".join(kinds),
+                version,
+                frames.describe(),
+            ),
+        )
+        console.print("wrote docs/detection-benchmarks.md (accuracy section)")
+
+
+if __name__ == "__main__":
+    main()
