@@ -281,7 +281,7 @@ def _refine(
 def _deviation_allowed_px(minor_px: float) -> float:
     """Largest outline deviation from the moment ellipse for a blob of this minor axis: thin
     far ellipses are jagged by their pixels; a rectangle or strip deviates by 3 px or more."""
-    return 1.0 + 4.0 / max(minor_px, 1.0)
+    return 1.2 + 4.0 / max(minor_px, 1.0)
 
 
 def _size_class(radius_m: float, config: Config) -> CircleSize | None:
@@ -350,18 +350,20 @@ def _ring_from_fit(
     centre: tuple[float, float],
     radius: float,
     residual: float,
-    overlap: float,
+    shape_fit: float,
     config: Config,
 ) -> Ring | BlobRejection:
     if not (math.isfinite(radius) and math.isfinite(centre[0]) and math.isfinite(centre[1])):
         return BlobRejection.OFF_FLOOR
     rel = residual / max(radius, 1e-9)
-    if rel > 0.15:
+    # a thin far blob's axes are off by a fraction of a pixel: its floor fit is rougher
+    allowed = 0.15 + 1.0 / max(blob.axes_px[1], 1.0)
+    if rel > allowed:
         return BlobRejection.NOT_ELLIPSE
     size = _size_class(radius, config)
     if size is None:
         return BlobRejection.WRONG_SIZE
-    fit = max(0.0, min(1.0, overlap)) * math.exp(-((rel / 0.1) ** 2))
+    fit = max(0.0, min(1.0, shape_fit)) * math.exp(-((rel / allowed) ** 2))
     return Ring(blob, centre, radius, size, fit)
 
 

@@ -55,7 +55,7 @@ class Thresholds:
     @property
     def noisy(self) -> bool:
         """A dark frame (high camera gain): outlines are rougher."""
-        return self.median_v < 80
+        return self.median_v < 100
 
     def bit(self, colour: str) -> int:
         return 1 << self.names.index(colour)
