@@ -217,6 +217,9 @@ class DetectorConfig(_Model):
     spacing_tolerance: float = Field(
         0.2, gt=0, lt=1, description="metric grouping: accepted relative error of pattern spacing"
     )
+    full_search_every: int = Field(
+        5, ge=1, le=1000, description="tracking: search the whole frame at least every N frames"
+    )
 
 
 class NavigatorConfig(_Model):

@@ -147,6 +147,13 @@ def test_tracking_reuses_the_previous_result_and_falls_back():
     ]
     for a, b in zip(again.patterns, first.patterns, strict=True):
         assert a.position_m == pytest.approx(b.position_m, abs=1e-3)
+    # every `full_search_every` frames the whole frame is searched again
+    chain, tracked = first, []
+    for _ in range(CFG.detector.full_search_every + 1):
+        chain = detect(image, CFG, previous=chain)
+        tracked.append(chain.tracked)
+    n = CFG.detector.full_search_every
+    assert tracked[:n] == [True] * (n - 1) + [False]  # the n-th frame after a full search
     other, _ = golden("harsh_bright")
     fallback = detect(other, CFG, previous=first)  # nothing where the patterns were
     assert not fallback.tracked

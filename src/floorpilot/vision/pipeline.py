@@ -121,7 +121,12 @@ def _search(
         return _detect_paper(frame, config, _camera(config.camera, "paper", size))
     camera = _camera(config.camera, config.camera.model, size)
     tracked = None
-    if previous is not None and previous.patterns and previous.issue is FrameIssue.NONE:
+    if (
+        previous is not None
+        and previous.patterns
+        and previous.issue is FrameIssue.NONE
+        and previous.since_full + 1 < config.detector.full_search_every
+    ):  # a whole-frame search now and then finds patterns that came into view
         tracked = _detect_tracked(frame, config, camera, previous)
     return tracked if tracked is not None else _detect_floorpilot(frame, config, camera, None)
 
@@ -426,7 +431,9 @@ def _detect_tracked(
     result = _detect_floorpilot(frame, config, camera, boxes, previous.thresholds)
     want = sorted((p.kind, p.colour) for p in previous.patterns)
     got = sorted((p.kind, p.colour) for p in result.patterns)
-    return replace(result, tracked=True) if got == want else None
+    if got != want:
+        return None
+    return replace(result, tracked=True, since_full=previous.since_full + 1)
 
 
 def _result(

@@ -154,6 +154,7 @@ class FrameResult:
     time_ms: float = 0.0
     image: str | None = None
     tracked: bool = False  # found by searching only around the previous frame's patterns
+    since_full: int = 0  # frames since the last whole-frame search (0: this one was)
     error: str | None = None  # with INTERNAL_ERROR: what OpenCV said
     rejected_blobs: tuple[RejectedBlob, ...] = field(default=(), repr=False)
     rejected_groups: tuple[RejectedGroup, ...] = field(default=(), repr=False)
