@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import importlib
+import pkgutil
 
 import pytest
 
+import floorpilot
+
+MODULES = sorted(
+    m.name
+    for m in pkgutil.walk_packages(floorpilot.__path__, "floorpilot.")
+    if not m.name.endswith("__main__")
+)
 PACKAGES = [
     "floorpilot",
     "floorpilot.config",
@@ -19,16 +27,19 @@ PACKAGES = [
 
 
 @pytest.mark.parametrize("name", PACKAGES)
+def test_packages_declare_their_api(name):
+    assert hasattr(importlib.import_module(name), "__all__")
+
+
+@pytest.mark.parametrize("name", MODULES)
 def test_all_names_exist_once(name):
     module = importlib.import_module(name)
-    exported = module.__all__
+    exported = getattr(module, "__all__", [])
     assert len(set(exported)) == len(exported)
     for attr in exported:
         assert hasattr(module, attr), f"{name}.{attr}"
 
 
 def test_top_level_essentials():
-    import floorpilot
-
     for attr in ("load_config", "Config", "ConfigError", "CameraModel", "layout_pattern"):
         assert attr in floorpilot.__all__
