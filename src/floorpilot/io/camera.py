@@ -30,37 +30,13 @@ import os
 from pathlib import Path
 
 from floorpilot.io.capture import CaptureSource
-from floorpilot.io.folder import IMAGE_SUFFIXES, FolderSource
+from floorpilot.io.folder import FolderSource
 from floorpilot.io.frames import (
-    Frame,
     FrameSource,
-    FrameStatus,
-    SourceEvent,
-    SourceState,
-    SourceStats,
 )
-from floorpilot.io.simulated import FrameRenderer, SimSource
-from floorpilot.io.spec import CaptureKind, capture_kind, display_name
+from floorpilot.io.spec import CaptureKind, capture_kind
 
-__all__ = [
-    "IMAGE_SUFFIXES",
-    "SIM_SPEC",
-    "CaptureKind",
-    "CaptureSource",
-    "FolderSource",
-    "Frame",
-    "FrameRenderer",
-    "FrameSource",
-    "FrameStatus",
-    "SimSource",
-    "SourceEvent",
-    "SourceSpecError",
-    "SourceState",
-    "SourceStats",
-    "capture_kind",
-    "display_name",
-    "open_source",
-]
+__all__ = ["SIM_SPEC", "SourceSpecError", "open_source"]
 
 SIM_SPEC = "sim"  # the spec that names the simulator (handled by the caller)
 
