@@ -19,7 +19,14 @@ from numpy.typing import NDArray
 
 from floorpilot.vision.result import Blob, BlobRejection, RejectedBlob
 
-__all__ = ["BlobCandidate", "Prefilter", "find_blobs", "find_colour_blobs", "moment_ellipse"]
+__all__ = [
+    "BlobCandidate",
+    "Prefilter",
+    "find_blobs",
+    "find_colour_blobs",
+    "moment_ellipse",
+    "split_merged",
+]
 
 Image = NDArray[Any]
 
@@ -173,3 +180,53 @@ def find_colour_blobs(
                 row[1] += y
                 kept.append(_measure(part, row, name, offset_px, size))
     return kept, [], dropped
+
+
+def split_merged(
+    cand: BlobCandidate,
+    frame: Image,
+    by_value: bool,
+    image_size_px: tuple[int, int],
+    *,
+    t_min_area_px: int,
+    max_parts: int = 3,
+) -> list[BlobCandidate]:
+    """The circles of a blob that is several touching ones (far circles in line, joined by
+    blur or JPEG's half-resolution chroma across the paper between them).
+
+    The ink is stronger (saturation, or darkness for value-segmented colours) in the circles
+    than in the bled gaps: cores are the blob's strongest pixels at rising levels; the first
+    level that gives 2..`max_parts` cores seeds a watershed over the blob, which gives each
+    circle back its rim. [] when no level separates it."""
+    u0, v0, u1, v1 = cand.blob.bbox_px
+    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
+    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
+    strength = 255 - hsv[..., 2] if by_value else hsv[..., 1]
+    inside = cand.mask > 0
+    values = strength[inside]
+    if values.size < 2 * t_min_area_px:
+        return []
+    min_core = max(4, t_min_area_px // 6)
+    for q in (30.0, 50.0, 70.0):
+        core = (inside & (strength > np.percentile(values, q))).astype(np.uint8)
+        n, labels, stats, _ = _components(core)
+        seeds = [i for i in range(1, n) if stats[i, 4] >= min_core]
+        if not 2 <= len(seeds) <= max_parts:
+            continue
+        markers = np.where(inside, 0, 1).astype(np.int32)
+        for k, i in enumerate(seeds):
+            markers[labels == i] = k + 2
+        cv2.watershed(crop, markers)
+        parts: list[BlobCandidate] = []
+        for k in range(len(seeds)):
+            part = ((markers == k + 2) & inside).astype(np.uint8)
+            area = int(part.sum())
+            if area < t_min_area_px:
+                continue
+            x, y, w, h = cv2.boundingRect(part)
+            sub = np.ascontiguousarray(part[y : y + h, x : x + w])
+            row = np.array([x, y, w, h, area], np.int32)
+            parts.append(_measure(sub, row, cand.blob.colour, (u0, v0), image_size_px))
+        if len(parts) >= 2:
+            return parts
+    return []

@@ -67,6 +67,12 @@ def _spacing_score(d: float, spacing: float, tol: float) -> float:
     return math.exp(-(((d - spacing) / (tol * spacing)) ** 2))
 
 
+def _size_score(r: Ring, patterns: PatternsConfig) -> float:
+    """How well the ring's floor radius matches its size class (1 exact, falling off by 25 %)."""
+    d = patterns.large_diameter_m if r.size is CircleSize.LARGE else patterns.small_diameter_m
+    return math.exp(-(((r.radius_m - d / 2) / (0.25 * d / 2)) ** 2))
+
+
 def _third_in_view(a: Ring, b: Ring, camera: CameraModel) -> bool:
     """Would the circle continuing the line a → b (one spacing beyond b) be in the image?"""
     x = 2 * b.ground_m[0] - a.ground_m[0]
@@ -121,9 +127,10 @@ def group_metric(
             if abs(d - sp) <= 2 * tol * sp:
                 reject((s_ring, l_ring), GroupRejection.SPACING)
             continue
-        score = (_spacing_score(d, sp, tol) * s_ring.fit * l_ring.fit) ** 0.5
+        sizes = _size_score(s_ring, patterns) * _size_score(l_ring, patterns)
+        score = (_spacing_score(d, sp, tol) * s_ring.fit * l_ring.fit * sizes) ** 0.5
         if not (_third_in_view(s_ring, l_ring, camera) and _third_in_view(l_ring, s_ring, camera)):
-            score *= 0.5  # could be a home or destination whose third circle is out of view
+            score *= 0.8  # could be a home or destination whose third circle is out of view
         direction = Travel.OUTBOUND if _range(s_ring) < _range(l_ring) else Travel.INBOUND
         cands.append(
             (2, score, Grouping(PatternKind.PATH, colour, (s_ring, l_ring), direction, score))

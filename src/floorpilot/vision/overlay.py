@@ -26,7 +26,11 @@ def _bgr(config: Config, colour: str) -> tuple[int, int, int]:
 
 
 def _text(img: NDArray[Any], text: str, org: tuple[int, int], colour: tuple[int, int, int]) -> None:
-    cv2.putText(img, text, org, _FONT, 0.42, (0, 0, 0), 2, cv2.LINE_AA)
+    """Text on a dark box, readable on any floor (a thicker outline would not line up: Hershey
+    glyphs advance further at a greater thickness)."""
+    (w, h), base = cv2.getTextSize(text, _FONT, 0.42, 1)
+    u, v = org
+    cv2.rectangle(img, (u - 2, v - h - 2), (u + w + 2, v + base), (0, 0, 0), cv2.FILLED)
     cv2.putText(img, text, org, _FONT, 0.42, colour, 1, cv2.LINE_AA)
 
 

@@ -24,7 +24,13 @@ from numpy.typing import NDArray
 from floorpilot.config import CameraConfig, Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
-from floorpilot.vision.blobs import BlobCandidate, Prefilter, find_blobs, find_colour_blobs
+from floorpilot.vision.blobs import (
+    BlobCandidate,
+    Prefilter,
+    find_blobs,
+    find_colour_blobs,
+    split_merged,
+)
 from floorpilot.vision.check import check_frame
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
@@ -392,15 +398,32 @@ def _detect_floorpilot(
         unique = _dedupe(cands)
         rings = []
         rings_of = _rings(unique, camera, config, noisy=thr.noisy)
+        merged: list[BlobCandidate] = []
         for c, ring in zip(unique, rings_of, strict=True):
             if isinstance(ring, Ring):
                 rings.append(ring)
+            elif ring is BlobRejection.NOT_ELLIPSE and c.blob.area_px >= 2 * _t_min(config):
+                merged.append(c)
             else:
                 rejected.append(RejectedBlob(c.blob, ring))
+        for c in merged:  # circles in line that blur or the closing joined: split and retry
+            by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
+            parts = split_merged(c, frame, by_value, (w, h), t_min_area_px=_t_min(config))
+            part_rings = _rings(parts, camera, config, noisy=thr.noisy) if parts else []
+            found = [r for r in part_rings if isinstance(r, Ring)]
+            if len(found) >= 2:
+                rings.extend(found)
+            else:
+                rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
         g, rg = group_metric(rings, config.patterns, config.detector, camera)
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
+
+
+def _t_min(config: Config) -> int:
+    """The paper's T, the smallest blob in pixels."""
+    return config.detector.t_min_area_px
 
 
 def _dedupe(cands: list[BlobCandidate]) -> list[BlobCandidate]:
