@@ -244,7 +244,31 @@ class NavigatorConfig(_Model):
     arrival_tolerance_m: float = Field(
         0.15, gt=0, description="distance to a middle circle that counts as arrived, m"
     )
-    max_steps: int = Field(400, ge=1, description="step budget of one mission")
+    max_steps: int = Field(400, ge=1, description="step budget of one mission (frames looked at)")
+    max_search_legs: int = Field(
+        6, ge=0, description="Step 4(i): diamond or zig-zag legs before the search gives up"
+    )
+    align_attempts: int = Field(
+        5, ge=1, description="Step 6: turns to centre one target before the mission fails"
+    )
+    approach_stop_m: float = Field(
+        1.0, gt=0, description="floorpilot mode: stop this far from a target to look again, m"
+    )
+    relook_frames: int = Field(
+        2, ge=0, description="floorpilot mode: frames looked at again before a target is lost"
+    )
+    revisit_radius_m: float = Field(
+        0.6,
+        ge=0,
+        description="floorpilot mode: a pattern this close to one already reached "
+        "in this direction is not a target again (routes that loop back), m",
+    )
+    jump_tolerance_m: float = Field(
+        0.35,
+        gt=0,
+        description="floorpilot mode: a target seen farther than this from where "
+        "odometry puts it is rejected as a jump, m",
+    )
     route_colour: str = Field(
         "black", description="colour of the route to follow (a patterns.colours name)"
     )

@@ -1,0 +1,86 @@
+"""From a `FrameResult` to what the navigator needs: forward patterns of the route, nearest first.
+
+Floor positions in a `FrameResult` are in the robot frame (the detector is given the camera's
+pan). A pattern is *forward* (Step 3 (v)) when it leads on in the travel direction: outbound a
+path pattern whose small circle is the nearer, or the Destination; inbound a path pattern whose
+large circle is the nearer, or Home. Poses are in the odometry (believed) frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from floorpilot.geometry.measures import Travel, wrap_angle_rad
+from floorpilot.patterns.layout import PatternKind
+from floorpilot.sim.site import Pose
+from floorpilot.vision.result import FrameResult
+
+__all__ = ["Sighting", "forward_sightings", "goal_kind", "to_robot", "to_world"]
+
+
+def goal_kind(travel: Travel) -> PatternKind:
+    """The pattern that ends a leg of the mission: Destination outbound, Home inbound."""
+    return PatternKind.DESTINATION if travel is Travel.OUTBOUND else PatternKind.HOME
+
+
+def to_world(pose: Pose, xy_robot_m: tuple[float, float]) -> tuple[float, float]:
+    """A robot-frame floor point in the frame of `pose`."""
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    x, y = xy_robot_m
+    return (pose.x_m + c * x - s * y, pose.y_m + s * x + c * y)
+
+
+def to_robot(pose: Pose, xy_world_m: tuple[float, float]) -> tuple[float, float]:
+    """A floor point of the frame of `pose` in the robot frame."""
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    dx, dy = xy_world_m[0] - pose.x_m, xy_world_m[1] - pose.y_m
+    return (c * dx + s * dy, -s * dx + c * dy)
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """One forward pattern of the route, in the robot frame at the time of the frame."""
+
+    index: int  # in FrameResult.patterns
+    kind: PatternKind
+    reference_m: tuple[float, float]  # the circle to drive to: large (path) or middle
+    nearest_m: float  # distance of the circle met first (the paper's D_s ordering)
+    arrow_rad: float | None  # path patterns: direction of travel on, robot frame
+
+    @property
+    def distance_m(self) -> float:
+        """D_L: distance to the reference circle."""
+        return math.hypot(*self.reference_m)
+
+    @property
+    def bearing_rad(self) -> float:
+        """A_L: bearing of the reference circle (CCW +)."""
+        return math.atan2(self.reference_m[1], self.reference_m[0])
+
+    def turn_after_rad(self) -> float:
+        """The turn at the reference circle onto the arrow, after driving straight to it."""
+        if self.arrow_rad is None:
+            return 0.0
+        return wrap_angle_rad(self.arrow_rad - self.bearing_rad)
+
+
+def forward_sightings(frame: FrameResult, colour: str, travel: Travel) -> tuple[Sighting, ...]:
+    """The forward patterns of `colour` in `frame`, nearest first."""
+    out: list[Sighting] = []
+    goal = goal_kind(travel)
+    for i, p in enumerate(frame.patterns):
+        if p.colour != colour:
+            continue
+        arrow: float | None = None
+        if p.kind is PatternKind.PATH:
+            if p.direction is not travel or len(p.circles) != 2:
+                continue
+            (sx, sy), (lx, ly) = p.circles[0].ground_m, p.circles[1].ground_m
+            dx, dy = (lx - sx, ly - sy) if travel is Travel.OUTBOUND else (sx - lx, sy - ly)
+            arrow = math.atan2(dy, dx)
+        elif p.kind is not goal:
+            continue
+        nearest = min(math.hypot(*c.ground_m) for c in p.circles)
+        out.append(Sighting(i, p.kind, p.position_m, nearest, arrow))
+    return tuple(sorted(out, key=lambda s: s.nearest_m))
