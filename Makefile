@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/floorpilot camera info
+	$(BIN)/floorpilot run
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -11,6 +11,7 @@ from floorpilot.cli import (
     detect_cmd,
     link_cmd,
     patterns_cmd,
+    run_cmd,
     sim_cmd,
 )
 
@@ -21,6 +22,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+app.command("run")(run_cmd.run_command)
 app.add_typer(config_cmd.app, name="config")
 app.add_typer(camera_cmd.app, name="camera")
 app.add_typer(patterns_cmd.app, name="patterns")

@@ -21,7 +21,7 @@ from floorpilot.patterns.layout import PatternKind
 from floorpilot.sim.site import Clutter, ClutterKind, FloorKind, Site
 from floorpilot.sim.world import cable_centreline_m
 
-__all__ = ["plot_site"]
+__all__ = ["add_legend", "plot_site", "site_figure"]
 
 _FLOOR_RGB = {
     FloorKind.CLEAN: "#f3f3ee",
@@ -95,6 +95,24 @@ def plot_site(
     logos xx, stains translucent ellipses, cables lines, discs circles); each route's circles
     in its ink with the route polyline, an arrow small → large (outbound) ahead of every
     path pattern, path patterns numbered and Home (H) and Destination (D) labelled."""
+    fig, _, handles = site_figure(site, size_px=size_px, dpi=dpi)
+    add_legend(fig, handles)
+    out = Path(path)
+    fig.savefig(out, dpi=dpi)
+    return out
+
+
+def add_legend(fig: Figure, handles: list[Artist]) -> None:
+    """The map's legend, right of the axes."""
+    fig.legend(
+        handles=handles, loc="center right", fontsize=9, title="H home, D destination", frameon=True
+    )
+
+
+def site_figure(
+    site: Site, *, size_px: tuple[int, int] = (1100, 900), dpi: int = 100
+) -> tuple[Figure, Axes, list[Artist]]:
+    """The map of `plot_site` as a figure to draw more on: (figure, axes, legend handles)."""
     fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
     FigureCanvasAgg(fig)
     ax = fig.add_axes((0.07, 0.07, 0.66, 0.86))
@@ -171,9 +189,6 @@ def plot_site(
     handles.append(Line2D([], [], color="black", marker=">", ls="-", label="outbound arrow"))
     kinds = sorted({c.kind for c in site.clutter}, key=list(ClutterKind).index)
     handles += [_legend_handle(kind) for kind in kinds]
-    fig.legend(
-        handles=handles, loc="center right", fontsize=9, title="H home, D destination", frameon=True
-    )
     pad = 0.3
     ax.set_xlim(-pad, sx + pad)
     ax.set_ylim(-pad, sy + pad)
@@ -186,6 +201,4 @@ def plot_site(
         f"{len(site.routes)} route(s), {len(site.clutter)} clutter items"
     )
     ax.set_title(title, fontsize=10)
-    out = Path(path)
-    fig.savefig(out, dpi=dpi)
-    return out
+    return fig, ax, handles
