@@ -8,6 +8,7 @@ sub-command name): `board_app` and `drive_app`. Register them with
 from __future__ import annotations
 
 import math
+import signal
 import sys
 import threading
 import time
@@ -18,7 +19,8 @@ import numpy as np
 import typer
 
 from floorpilot.cli.common import ConfigOpt, SetOpt, console, fail, load_cli_config
-from floorpilot.config import RobotConfig
+from floorpilot.config import Config, RobotConfig
+from floorpilot.geometry.camera import CameraModel
 from floorpilot.link.board import BoardRuntime
 from floorpilot.link.client import RobotLink
 from floorpilot.link.drivers import MotorDriver, PrintDriver, SimDriver
@@ -38,9 +40,12 @@ from floorpilot.link.values import (
     StateChanged,
     SubmitRefused,
 )
+from floorpilot.mission.simulated import ROBOT_MARGIN_M, home_start_pose
 from floorpilot.navigation.commands import Command, CommandError, check_command, parse_command
+from floorpilot.sim.ipcam import SimCameraServer
+from floorpilot.sim.render import Renderer, RenderOptions
 from floorpilot.sim.robot import SimRobot
-from floorpilot.sim.site import Pose
+from floorpilot.sim.site import Pose, SiteError, load_site
 
 __all__ = ["board_app", "drive_app"]
 
@@ -80,11 +85,28 @@ def board(
     duration_s: Annotated[
         float | None, typer.Option("--duration-s", help="Stop after this long (default: Ctrl-C).")
     ] = None,
+    site_file: Annotated[
+        Path | None,
+        typer.Option("--site", help="--sim: start on this site's Home, inside its bounds."),
+    ] = None,
+    route: Annotated[
+        str | None, typer.Option(help="--site: the route whose Home to start on.")
+    ] = None,
+    camera_port: Annotated[
+        int | None,
+        typer.Option(
+            "--camera-port",
+            help="--site: serve the simulated camera as MJPEG on http://127.0.0.1:PORT/video.cgi "
+            "(0: any free port).",
+        ),
+    ] = None,
+    lux: Annotated[float | None, typer.Option(help="--camera-port: light level, lux.")] = None,
     config: ConfigOpt = None,
     sets: SetOpt = None,
 ) -> None:
     """Listen on PORT, execute commands in order, hold the motors when the PC goes silent."""
-    robot = load_cli_config(config, sets).robot
+    cfg = load_cli_config(config, sets)
+    robot = cfg.robot
     watchdog = robot.watchdog_s if watchdog_s is None else watchdog_s
     for name, value in (("--watchdog-s", watchdog), ("--speedup", speedup)):
         if not (math.isfinite(value) and value > 0):
@@ -95,9 +117,15 @@ def board(
         transport = SerialTransport(port, baudrate=baud)
     except TransportError as exc:
         fail(str(exc))
+    if (site_file is not None or camera_port is not None) and not sim:
+        fail("--site and --camera-port need --sim (a simulated robot to place and to film)")
+    if camera_port is not None and site_file is None:
+        fail("--camera-port needs --site: the camera films the site's floor")
     driver: MotorDriver
+    sim_robot: SimRobot | None = None
+    camera: SimCameraServer | None = None
     if sim:
-        sim_robot = SimRobot(robot, Pose(0.0, 0.0, 0.0), np.random.default_rng(seed))
+        sim_robot, camera = _simulated(cfg, seed, site_file, route, camera_port, lux)
         driver = SimDriver(sim_robot, speedup=speedup)
     else:
         driver = PrintDriver(robot, out=_say, speedup=speedup)
@@ -125,14 +153,70 @@ def board(
         f"board on {port}: session {runtime.board_session:08x}, watchdog {watchdog:g} s, "
         f"{what}" + (f", log {log}" if log else "")
     )
-    _serve(thread, transport, duration_s)
+    if camera is not None:
+        _say(f"camera on {camera.url} ({camera.lux:.0f} lx)")
+    try:
+        _serve(thread, transport, duration_s)
+    finally:
+        if camera is not None:
+            camera.close()
     snap = runtime.snapshot()
     _say(
         f"board stopped: {snap.records} commands executed, {snap.watchdog_holds} watchdog "
         f"holds, {snap.estops} emergency stops, {snap.rx_bad} bad frames"
     )
+    if sim_robot is not None:
+        p = sim_robot.true_pose
+        _say(
+            f"simulated robot at x {p.x_m:.4f} m, y {p.y_m:.4f} m, heading "
+            f"{math.degrees(p.heading_rad):.2f}°"
+        )
     if log_file is not None:
         log_file.close()
+
+
+def _simulated(
+    cfg: Config,
+    seed: int,
+    site_file: Path | None,
+    route: str | None,
+    camera_port: int | None,
+    lux: float | None,
+) -> tuple[SimRobot, SimCameraServer | None]:
+    """The board's simulated robot (on the site's Home when given) and its camera server."""
+    if site_file is None:
+        return SimRobot(cfg.robot, Pose(0.0, 0.0, 0.0), np.random.default_rng(seed)), None
+    try:
+        site = load_site(site_file)
+        chosen = site.route(route) if route is not None else site.routes[0]
+    except SiteError as exc:
+        fail(str(exc))
+    robot = SimRobot(
+        cfg.robot,
+        home_start_pose(chosen),
+        np.random.default_rng(seed),
+        bounds_m=site.size_m,
+        margin_m=ROBOT_MARGIN_M,
+    )
+    if camera_port is None:
+        return robot, None
+    level = cfg.simulator.lux if lux is None else lux
+    if not (math.isfinite(level) and level > 0):
+        fail(f"--lux: {level!r} must be a positive number")
+    renderer = Renderer(
+        site, CameraModel.from_config(cfg.camera), options=RenderOptions.ip_camera()
+    )
+    try:
+        server = SimCameraServer(
+            renderer,
+            robot.camera_pose,
+            lux=level,
+            rng=np.random.default_rng([seed, 2]),
+            port=camera_port,
+        )
+    except OSError as exc:
+        fail(f"--camera-port {camera_port}: {exc.strerror or exc}")
+    return robot, server.start()
 
 
 def _serve(
@@ -140,6 +224,12 @@ def _serve(
 ) -> None:
     end_s = math.inf if duration_s is None else time.monotonic() + duration_s
     error: str | None = None
+
+    def terminate(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # SIGTERM (a service manager, `kill`): stop as for Ctrl-C
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, terminate)
     try:
         while (left := end_s - time.monotonic()) > 0:
             time.sleep(min(0.1, left))

@@ -23,6 +23,10 @@ __all__ = [
 ]
 
 
+#: Angles travel the robot link as float32: π there is 3.1415927 > π. Limits allow that much.
+_FLOAT32_SLACK_RAD = 1e-6
+
+
 class CommandError(ValueError):
     """A command was refused: outside the robot's limits or not understood."""
 
@@ -64,11 +68,11 @@ def check_command(command: Command, robot: RobotConfig) -> Command:
             raise CommandError(f"move {d:g} m: allowed |distance| ≤ {robot.max_move_m:g} m")
     elif isinstance(command, Rotate):
         a = command.angle_rad
-        if not math.isfinite(a) or abs(a) > math.pi + 1e-9:
+        if not math.isfinite(a) or abs(a) > math.pi + _FLOAT32_SLACK_RAD:
             raise CommandError(f"rotate {math.degrees(a):g}°: allowed |angle| ≤ 180°")
     elif isinstance(command, Pan):
         a, limit = command.angle_rad, math.radians(robot.pan_limit_deg)
-        if not math.isfinite(a) or abs(a) > limit + 1e-9:
+        if not math.isfinite(a) or abs(a) > limit + _FLOAT32_SLACK_RAD:
             raise CommandError(
                 f"pan {math.degrees(a):g}°: allowed |pan| ≤ {robot.pan_limit_deg:g}°"
             )

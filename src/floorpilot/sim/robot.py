@@ -217,8 +217,9 @@ class SimRobot:
 
     def camera_pose(self) -> CameraPose:
         """The true (x, y, heading, pan) of the camera, for the renderer."""
-        p = self._state.true_pose
-        return CameraPose(p.x_m, p.y_m, p.heading_rad, self._state.true_pan_rad)
+        s = self._state  # one read: another thread (a camera server) may call this
+        p = s.true_pose
+        return CameraPose(p.x_m, p.y_m, p.heading_rad, s.true_pan_rad)
 
     # ---- commands ----------------------------------------------------------------------------
     def execute(self, command: Command) -> CommandOutcome:
