@@ -254,3 +254,37 @@ def test_a_blocked_search_leg_is_not_a_failure():
 def test_unknown_route_colour_is_refused():
     with pytest.raises(ValueError, match="route colour"):
         Navigator(load_config(None, {}), route_colour="purple")
+
+
+def test_a_target_lost_on_the_approach_is_searched_for():
+    n, robot = nav(), Robot()
+    assert step(n, robot, frame(path((3.0, 0.0)))).state is NavState.APPROACH
+    notes = [step(n, robot, EMPTY).note for _ in range(2)]
+    assert all("target not in view" in x for x in notes)
+    d = step(n, robot, EMPTY)
+    assert d.state is NavState.SWEEP
+    assert n.status().sweeps == 1
+
+
+def test_a_far_destination_is_approached_in_two_moves():
+    n, robot = nav(), Robot()
+    d = step(n, robot, frame(goal(PatternKind.DESTINATION, (2.8, 0.0))))
+    assert d.state is NavState.APPROACH
+    assert d.arrival is None
+    assert d.commands == (Move(pytest.approx(1.8)),)
+    d = step(n, robot, frame(goal(PatternKind.DESTINATION, (1.0, 0.0))))
+    assert d.arrival is PatternKind.DESTINATION
+    assert d.commands == (Move(pytest.approx(1.0)),)
+
+
+def test_zigzag_search_is_selectable():
+    cfg = load_config(None, {"navigator.mode": "paper", "navigator.search": "zigzag"})
+    n, robot = Navigator(cfg), Robot()
+    d = step(n, robot, EMPTY)
+    while d.state is NavState.SWEEP:
+        d = step(n, robot, EMPTY)
+    assert d.commands == (Pan(0.0), Rotate(R(-45)), Move(0.5), Rotate(R(45)))
+    d = step(n, robot, EMPTY)
+    while d.state is NavState.SWEEP:
+        d = step(n, robot, EMPTY)
+    assert d.commands == (Pan(0.0), Rotate(R(45)), Move(1.0), Rotate(R(-45)))

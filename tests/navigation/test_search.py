@@ -67,15 +67,9 @@ def test_diamond_legs_stop_right_left_and_ahead_of_the_line():
     for k in range(3):
         leg = diamond_leg(k, m)
         assert leg[0] == Pan(0.0)
-        assert (
-            isinstance(leg[1], Rotate)
-        )
-        assert (
-            isinstance(leg[2], Move)
-        )
-        assert (
-            isinstance(leg[3], Rotate)
-        )
+        assert isinstance(leg[1], Rotate)
+        assert isinstance(leg[2], Move)
+        assert isinstance(leg[3], Rotate)
         assert leg[1].angle_rad == pytest.approx(-leg[3].angle_rad)
         pose = _walk(leg, pose)
         stops.append((round(pose.x_m, 9), round(pose.y_m, 9), round(pose.heading_rad, 9)))

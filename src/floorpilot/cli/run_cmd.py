@@ -20,6 +20,7 @@ from floorpilot.cli.common import ConfigOpt, SetOpt, console, fail, load_cli_con
 from floorpilot.config import Config
 from floorpilot.mission.loop import MissionResult, run_mission
 from floorpilot.mission.plot import plot_trajectory
+from floorpilot.mission.record import Track
 from floorpilot.mission.simulated import run_sim_mission, sim_mission
 from floorpilot.mission.sinks import LinkSink
 from floorpilot.navigation.navigator import Navigator
@@ -108,7 +109,7 @@ def _hardware(
             fail(f"--robot {robot_url}: no answer from the robot board within {connect_s:g} s")
         title = f"{cfg.navigator.route_colour} route, {cfg.navigator.mode} mode, {robot_url}"
 
-        def draw(track: Any, path: Path) -> None:
+        def draw(track: Track, path: Path) -> None:
             plot_trajectory(track, path, site=None, title=title)
 
         return run_mission(

@@ -12,6 +12,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from floorpilot.mission.record import Track
 from floorpilot.sim.mapplot import add_legend, site_figure
 from floorpilot.sim.site import Pose, Site
 
@@ -23,14 +24,14 @@ def _xy(poses: list[Pose]) -> np.ndarray[Any, np.dtype[np.float64]]:
 
 
 def plot_trajectory(
-    track: Any,
+    track: Track,
     path: str | Path,
     *,
     site: Site | None,
     title: str,
     dpi: int = 100,
 ) -> Path:
-    """Write the plot of a mission's `track` (a recorder's `_Track`) to `path`."""
+    """Write the plot of a mission's `track` (`MissionRecorder.track`) to `path`."""
     if site is not None:
         fig, ax, handles = site_figure(site, size_px=(1200, 900), dpi=dpi)
     else:  # hardware: no map, only the odometry path

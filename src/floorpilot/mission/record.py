@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,7 +29,7 @@ from floorpilot.sim.site import Pose
 from floorpilot.vision.overlay import draw_overlay
 from floorpilot.vision.result import FrameResult
 
-__all__ = ["LOG_SCHEMA", "MissionRecorder", "StepRecord", "pose_dict"]
+__all__ = ["LOG_SCHEMA", "MissionRecorder", "StepRecord", "Track", "pose_dict"]
 
 LOG_SCHEMA = "floorpilot.mission-log/1"
 _HUD_PX = 34
@@ -115,7 +116,9 @@ class StepRecord:
 
 
 @dataclass
-class _Track:
+class Track:
+    """The path points of a mission, kept for its plot (floor frame of the poses)."""
+
     believed: list[Pose] = field(default_factory=list)
     true: list[Pose] = field(default_factory=list)
     sightings: list[tuple[float, float]] = field(default_factory=list)  # target positions
@@ -139,7 +142,7 @@ class MissionRecorder:
         self.video_path: Path | None = None
         self.video_frames = 0
         self.video_error: str | None = None
-        self.track = _Track()
+        self.track = Track()
         self.steps = 0
 
     def event(self, kind: str, **fields: Any) -> None:
@@ -231,7 +234,9 @@ class MissionRecorder:
             self._gif_frames = []
 
     # ---- end -----------------------------------------------------------------------------
-    def finish(self, summary: dict[str, Any], plot: Any = None) -> dict[str, Any]:
+    def finish(
+        self, summary: dict[str, Any], plot: Callable[[Track, Path], object] | None = None
+    ) -> dict[str, Any]:
         """Close the video, draw the plot (`plot(track, path)`, optional), write the summary.
         Each part is attempted even when an earlier one fails; failures are named in the
         summary's `artifact_errors`."""

@@ -22,6 +22,7 @@ from floorpilot.io.simulated import SimSource
 from floorpilot.mission.judge import judge_mission
 from floorpilot.mission.loop import MissionResult, TruthProbe, run_mission
 from floorpilot.mission.plot import plot_trajectory
+from floorpilot.mission.record import Track
 from floorpilot.mission.sinks import SimSink
 from floorpilot.navigation.navigator import Navigator
 from floorpilot.sim.render import Renderer, RenderOptions
@@ -137,7 +138,7 @@ def run_sim_mission(
         f"{mission.lux:.0f} lx, {cfg.navigator.mode} mode, seed {cfg.simulator.seed}"
     )
 
-    def draw(track: Any, path: Path) -> None:
+    def draw(track: Track, path: Path) -> None:
         plot_trajectory(track, path, site=mission.site, title=title)
 
     summary_extra = {

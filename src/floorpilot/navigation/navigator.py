@@ -316,7 +316,7 @@ class Navigator:
         d = target.distance_m
         stop_m = self.config.navigator.approach_stop_m
         name = self._name(target)
-        self._misses = 0
+        self._misses = self._align_turns = 0
         if self.closed_loop and d > stop_m + _MIN_GAIN_M:
             self.state = NavState.APPROACH
             self._expect = _Expectation(target.kind, to_world(report.pose, target.reference_m))
