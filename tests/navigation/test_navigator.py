@@ -288,3 +288,18 @@ def test_zigzag_search_is_selectable():
     while d.state is NavState.SWEEP:
         d = step(n, robot, EMPTY)
     assert d.commands == (Pan(0.0), Rotate(R(45)), Move(1.0), Rotate(R(-45)))
+
+
+def test_a_far_target_lost_after_the_turn_is_driven_towards_once():
+    n, robot = nav(), Robot()
+    step(n, robot, frame(path((3.2, 0.6))))  # align towards it
+    for _ in range(2):
+        assert step(n, robot, EMPTY).commands == ()  # look again
+    d = step(n, robot, EMPTY)
+    assert d.state is NavState.APPROACH
+    assert "where it was seen" in d.note
+    moves = [c for c in d.commands if isinstance(c, Move)]
+    assert sum(m.distance_m for m in moves) == pytest.approx(math.hypot(3.2, 0.6) - 1.0)
+    for _ in range(2):
+        step(n, robot, EMPTY)
+    assert step(n, robot, EMPTY).state is NavState.SWEEP  # only once

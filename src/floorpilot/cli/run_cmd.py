@@ -109,8 +109,8 @@ def _hardware(
             fail(f"--robot {robot_url}: no answer from the robot board within {connect_s:g} s")
         title = f"{cfg.navigator.route_colour} route, {cfg.navigator.mode} mode, {robot_url}"
 
-        def draw(track: Track, path: Path) -> None:
-            plot_trajectory(track, path, site=None, title=title)
+        def draw(track: Track, path: Path, summary: dict[str, Any]) -> None:
+            plot_trajectory(track, path, site=None, title=title, summary=summary)
 
         return run_mission(
             config=cfg,

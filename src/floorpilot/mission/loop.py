@@ -27,7 +27,7 @@ from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.io.frames import Frame, FrameSource, SourceEvent
 from floorpilot.link.log import describe_command
-from floorpilot.mission.record import MissionRecorder, StepRecord, Track, pose_dict
+from floorpilot.mission.record import MissionRecorder, PlotFn, StepRecord, pose_dict
 from floorpilot.mission.sinks import CommandSink, SinkResult, dead_reckon
 from floorpilot.navigation.commands import Command, Move, Pan, Rotate
 from floorpilot.navigation.navigator import (
@@ -135,7 +135,7 @@ def run_mission(
     start: Pose = _ORIGIN,
     truth: TruthProbe | None = None,
     judge: Callable[[MissionResult], dict[str, Any]] | None = None,
-    plot: Callable[[Track, Path], object] | None = None,
+    plot: PlotFn | None = None,
     summary_extra: dict[str, Any] | None = None,
     progress: bool = False,
     video: bool = True,

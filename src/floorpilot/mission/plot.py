@@ -16,11 +16,26 @@ from floorpilot.mission.record import Track
 from floorpilot.sim.mapplot import add_legend, site_figure
 from floorpilot.sim.site import Pose, Site
 
-__all__ = ["plot_trajectory"]
+__all__ = ["outcome_line", "plot_trajectory"]
 
 
 def _xy(poses: list[Pose]) -> np.ndarray[Any, np.dtype[np.float64]]:
     return np.array([(p.x_m, p.y_m) for p in poses], dtype=np.float64).reshape(-1, 2)
+
+
+def outcome_line(summary: dict[str, Any]) -> str:
+    """One line for people: the outcome and its figures."""
+    v = summary.get("verdict") or {}
+    parts = [str(summary.get("outcome", "?")).upper()]
+    reason = summary.get("failure") or (v.get("reason") if v.get("reason") != "none" else None)
+    if reason:
+        parts.append(str(reason))
+    for key, name in (("destination_error_m", "destination"), ("home_error_m", "home")):
+        if v.get(key) is not None:
+            parts.append(f"{name} {100 * v[key]:.1f} cm")
+    parts.append(f"{summary.get('mission_time_s', 0):.0f} s, {summary.get('distance_m', 0):.1f} m")
+    parts.append(f"{summary.get('steps', 0)} steps, {summary.get('sweeps', 0)} sweeps")
+    return " · ".join(parts)
 
 
 def plot_trajectory(
@@ -29,6 +44,7 @@ def plot_trajectory(
     *,
     site: Site | None,
     title: str,
+    summary: dict[str, Any] | None = None,
     dpi: int = 100,
 ) -> Path:
     """Write the plot of a mission's `track` (`MissionRecorder.track`) to `path`."""
@@ -92,7 +108,9 @@ def plot_trajectory(
         ax.set_xlim(believed[:, 0].min() - 1, believed[:, 0].max() + 1)
         ax.set_ylim(believed[:, 1].min() - 1, believed[:, 1].max() + 1)
     add_legend(fig, [*handles, *extra])
-    fig.suptitle(title, fontsize=11)
+    ax.set_position((0.07, 0.07, 0.66, 0.80))  # room above the axes for two title lines
+    head = f"{title}\n{outcome_line(summary)}" if summary else title
+    fig.suptitle(head, fontsize=11, y=0.985, va="top")
     out = Path(path)
     fig.savefig(out, dpi=dpi)
     return out

@@ -29,9 +29,12 @@ from floorpilot.sim.site import Pose
 from floorpilot.vision.overlay import draw_overlay
 from floorpilot.vision.result import FrameResult
 
-__all__ = ["LOG_SCHEMA", "MissionRecorder", "StepRecord", "Track", "pose_dict"]
+__all__ = ["LOG_SCHEMA", "MissionRecorder", "PlotFn", "StepRecord", "Track", "pose_dict"]
 
 LOG_SCHEMA = "floorpilot.mission-log/1"
+
+#: Draws a mission's plot: (its track, the PNG path, the summary so far).
+PlotFn = Callable[["Track", Path, dict[str, Any]], object]
 _HUD_PX = 34
 
 
@@ -235,9 +238,9 @@ class MissionRecorder:
 
     # ---- end -----------------------------------------------------------------------------
     def finish(
-        self, summary: dict[str, Any], plot: Callable[[Track, Path], object] | None = None
+        self, summary: dict[str, Any], plot: PlotFn | None = None
     ) -> dict[str, Any]:
-        """Close the video, draw the plot (`plot(track, path)`, optional), write the summary.
+        """Close the video, draw the plot (`plot(track, path, summary)`), write the summary.
         Each part is attempted even when an earlier one fails; failures are named in the
         summary's `artifact_errors`."""
         errors: dict[str, str] = {}
@@ -255,7 +258,7 @@ class MissionRecorder:
         if plot is not None:
             path = self.out_dir / "trajectory.png"
             try:
-                plot(self.track, path)
+                plot(self.track, path, summary)
                 artifacts["trajectory"] = path.name
             except Exception as exc:
                 errors["trajectory"] = repr(exc)

@@ -138,8 +138,8 @@ def run_sim_mission(
         f"{mission.lux:.0f} lx, {cfg.navigator.mode} mode, seed {cfg.simulator.seed}"
     )
 
-    def draw(track: Track, path: Path) -> None:
-        plot_trajectory(track, path, site=mission.site, title=title)
+    def draw(track: Track, path: Path, summary: dict[str, Any]) -> None:
+        plot_trajectory(track, path, site=mission.site, title=title, summary=summary)
 
     summary_extra = {
         "simulator": {

@@ -158,6 +158,7 @@ class Navigator:
         self._route_heading_rad: float | None = None  # odometry heading of the route here
         self._visited: list[tuple[float, float]] = []  # path patterns reached, this direction
         self.revisits_rejected = 0
+        self._drove_blind = False  # floorpilot: drove towards a lost target since its sighting
         self._looked_behind = False  # floorpilot: the sweep behind was done since a sighting
         self._looking_behind = False
 
@@ -224,7 +225,8 @@ class Navigator:
         if target is None:
             if self._relook():
                 return self._decide((), "target not in view: looking again")
-            return self._start_sweep(report)
+            blind = self._towards_expected(report)
+            return blind if blind is not None else self._start_sweep(report)
         if self._centred(target, report):
             return self._approach(target, report)
         self._align_turns += 1
@@ -278,6 +280,25 @@ class Navigator:
             kept.append(s)
         return tuple(kept)
 
+    def _towards_expected(self, report: RobotReport) -> Decision | None:
+        """floorpilot mode: a target seen, turned to and then lost (a far pattern seen end-on
+        is harder to see than from the side) is driven towards once, to `approach_stop_m`
+        short of where odometry puts it, and looked for again from there."""
+        if not self.closed_loop or self._expect is None or self._drove_blind:
+            return None
+        x, y = to_robot(report.pose, self._expect.xy_m)
+        d, bearing = math.hypot(x, y), math.atan2(y, x)
+        stop_m = self.config.navigator.approach_stop_m
+        if d <= stop_m + _MIN_GAIN_M or abs(bearing) > math.radians(10.0):
+            return None
+        self._drove_blind, self._misses = True, 0
+        self.state = NavState.APPROACH
+        turn: tuple[Command, ...] = (Rotate(bearing),) if abs(bearing) > 1e-3 else ()
+        return self._decide(
+            (*turn, *self._moves(d - stop_m)),
+            f"target not in view: drive towards where it was seen ({d:.2f} m), look again",
+        )
+
     def _relook(self) -> bool:
         if not self.closed_loop or self._misses >= self.config.navigator.relook_frames:
             return False
@@ -292,6 +313,7 @@ class Navigator:
     # ---- actions -------------------------------------------------------------------------
     def _sighted(self, target: Sighting, report: RobotReport) -> Decision:
         self._align_turns, self._legs_since_sighting = 0, 0
+        self._drove_blind = False
         self._looked_behind = self._looking_behind = False
         if self._centred(target, report):
             return self._approach(target, report)
