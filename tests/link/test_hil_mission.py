@@ -102,6 +102,7 @@ def test_mission_over_a_pty_with_the_board_simulating_robot_and_camera(tmp_path:
     sent = [c for s in steps if s["event"] == "step" for c in s["commands"]]
     executed = [json.loads(x) for x in board_log.read_text().splitlines()]
     assert len(executed) == len(sent)
+    assert summary["link"]["commands"] == summary["link"]["done"] == len(sent)
     for e, c in zip(executed, sent, strict=True):  # the wire carries float32
         assert e["command"].keys() == c.keys()
         assert e["command"]["type"] == c["type"]

@@ -18,6 +18,7 @@ from rich.table import Table
 
 from floorpilot.cli.common import ConfigOpt, SetOpt, console, fail, load_cli_config
 from floorpilot.config import Config
+from floorpilot.link.client import RobotLink
 from floorpilot.mission.loop import MissionResult, run_mission
 from floorpilot.mission.plot import plot_trajectory
 from floorpilot.mission.record import Track
@@ -92,7 +93,6 @@ def _hardware(
     connect_s: float,
 ) -> MissionResult:
     from floorpilot.io import SourceSpecError, open_source
-    from floorpilot.link.client import RobotLink
     from floorpilot.link.transport import TransportError
 
     try:
@@ -119,7 +119,7 @@ def _hardware(
             navigator=Navigator(cfg),
             out_dir=out_dir,
             plot=draw,
-            summary_extra={"camera": camera, "robot": robot_url, "link": _health(link)},
+            summary_extra=lambda: {"camera": camera, "robot": robot_url, "link": _health(link)},
             progress=progress,
             video=video,
             settle_s=settle_s,
@@ -129,12 +129,19 @@ def _hardware(
         source.close()
 
 
-def _health(link: Any) -> dict[str, Any]:
+def _health(link: RobotLink) -> dict[str, Any]:
+    """The link's figures at the end of a mission."""
     h = link.health()
     return {
         "state": h.state.value,
+        "rtt_smoothed_ms": None if h.rtt_smoothed_s is None else round(1e3 * h.rtt_smoothed_s, 2),
+        "commands": h.submitted,
+        "done": h.done,
+        "failed": h.failed,
         "retransmissions": h.retransmissions,
         "link_downs": h.link_downs,
+        "reconnects": h.reconnects,
+        "frames_bad": h.frames_bad,
     }
 
 

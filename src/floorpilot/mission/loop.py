@@ -136,7 +136,7 @@ def run_mission(
     truth: TruthProbe | None = None,
     judge: Callable[[MissionResult], dict[str, Any]] | None = None,
     plot: PlotFn | None = None,
-    summary_extra: dict[str, Any] | None = None,
+    summary_extra: dict[str, Any] | Callable[[], dict[str, Any]] | None = None,
     progress: bool = False,
     video: bool = True,
     console: Console | None = None,
@@ -147,7 +147,8 @@ def run_mission(
     `judge(result)` adds the verdict (simulator) to the summary; it must set ``outcome``.
     Without one, the outcome is ``done`` or ``failed`` as the navigator ended. Ctrl-C ends
     the mission as ``aborted``; an internal fault is re-raised after the folder is written.
-    `settle_s`: a live camera's frame must be taken this long after the robot stopped."""
+    `settle_s`: a live camera's frame must be taken this long after the robot stopped.
+    `summary_extra`: more summary fields, or a function giving them at the end."""
     t0 = time.monotonic()
     loop = _Loop(config, sink, navigator, start, truth, settle_s)
     recorder = MissionRecorder(out_dir, config, video=video)
@@ -181,7 +182,8 @@ def run_mission(
         display.close()
         result.decision = loop.last
         result.final_true = truth.true_pose() if truth is not None else None
-        summary = {**loop.summary(time.monotonic() - t0), **(summary_extra or {})}
+        extra = summary_extra() if callable(summary_extra) else summary_extra
+        summary = {**loop.summary(time.monotonic() - t0), **(extra or {})}
         summary["met_edge"] = result.met_edge
         if result.crash is not None:
             summary["crash"] = result.crash
