@@ -207,8 +207,11 @@ def split_merged(
     if values.size < 2 * t_min_area_px:
         return []
     min_core = max(4, t_min_area_px // 6)
-    for q in (30.0, 50.0, 70.0):
-        core = (inside & (strength > np.percentile(values, q))).astype(np.uint8)
+    levels = np.percentile(values, (30.0, 50.0, 70.0))
+    if float(levels[-1] - levels[0]) < 6.0:  # evenly inked: no weaker seam to split along
+        return []
+    for level in levels:
+        core = (inside & (strength > level)).astype(np.uint8)
         n, labels, stats, _ = _components(core)
         seeds = [i for i in range(1, n) if stats[i, 4] >= min_core]
         if not 2 <= len(seeds) <= max_parts:

@@ -406,7 +406,8 @@ def _detect_floorpilot(
                 merged.append(c)
             else:
                 rejected.append(RejectedBlob(c.blob, ring))
-        for c in merged:  # circles in line that blur or the closing joined: split and retry
+        for c in _in_line_candidates(merged, camera, config):
+            # circles in line that blur or the closing joined: split and retry
             by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
             parts = split_merged(c, frame, by_value, (w, h), t_min_area_px=_t_min(config))
             part_rings = _rings(parts, camera, config, noisy=thr.noisy) if parts else []
@@ -419,6 +420,32 @@ def _detect_floorpilot(
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
+
+
+def _in_line_candidates(
+    merged: list[BlobCandidate], camera: CameraModel, config: Config
+) -> list[BlobCandidate]:
+    """The non-elliptical blobs worth splitting: about one circle wide where they are (circles
+    joined along the line of sight) and taller than one circle could be. Clutter that is
+    merely irregular is left alone, so the split costs nothing on most frames."""
+    if not merged:
+        return []
+    p = config.patterns
+    centroids = np.array([c.blob.centroid_px for c in merged])
+    per_m = _expected_width_px(centroids, camera)
+    out = []
+    for c, k in zip(merged, per_m, strict=True):
+        u0, v0, u1, v1 = c.blob.bbox_px
+        width, height = u1 - u0 + 1, v1 - v0 + 1
+        if not np.isfinite(k):
+            continue
+        one_circle_height = width * camera.height_m * k / camera.fx_px  # width · sin(depression)
+        if (
+            0.5 * p.small_diameter_m * k <= width <= 1.3 * p.large_diameter_m * k + 4
+            and height >= 1.4 * one_circle_height
+        ):
+            out.append(c)
+    return out
 
 
 def _t_min(config: Config) -> int:
