@@ -18,8 +18,11 @@ Mode `paper` is the published algorithm: align (Step 6), then one open-loop move
 the turn θ_R (Step 7); the first frame without a forward pattern starts the search.
 Mode `floorpilot` adds: the approach stops `approach_stop_m` short to look again and correct
 (closed loop); a target must reappear where odometry puts it (`jump_tolerance_m`), else it is
-rejected as a jump; and a frame without the target is looked at again (`relook_frames`)
-before the search starts.
+rejected as a jump; a frame without the target is looked at again (`relook_frames`); a far
+target lost after the turn is driven towards once; a search starts back on the route's
+heading and looks behind once before its first leg; and a path pattern already reached in
+this direction (`revisit_radius_m`) is never a target again. docs/navigation.md has the
+details and the measured difference.
 """
 
 from __future__ import annotations
