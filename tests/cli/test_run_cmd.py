@@ -114,6 +114,7 @@ def test_bad_arguments_are_one_line_errors(tmp_path: Path):
         (["run", "--mode", "fast"], "'fast' refused"),
         (["run", "--route", "purple"], "purple"),
         (["run", "--camera", str(tmp_path), "--robot", "nonsense://x"], "nonsense"),
+        (["run", "--camera", "0", "--robot", "sim://", "--floor", "harsh"], "simulator options"),
     ]
     for args, text in cases:
         result = runner.invoke(app, [*args, "--out", str(tmp_path / "o"), "--no-progress"])

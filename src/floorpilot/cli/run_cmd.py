@@ -207,6 +207,18 @@ def run_command(
     out_dir = _out_dir(out)
     t0 = time.monotonic()
     if camera is not None and robot_url is not None:
+        simulated_only = {
+            "--site": site_file,
+            "--floor": floor,
+            "--routes": routes,
+            "--lux": lux,
+            "--light": light,
+            "--seed": seed,
+            "--start-heading-deg": start_heading_deg or None,
+        }
+        given = [name for name, value in simulated_only.items() if value is not None]
+        if given:
+            fail(f"{', '.join(given)}: simulator options; a hardware mission sees the real floor")
         if not (math.isfinite(settle_s) and settle_s >= 0):
             fail(f"--settle-s: {settle_s!r} must be ≥ 0")
         result = _hardware(
