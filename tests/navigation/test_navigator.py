@@ -293,6 +293,8 @@ def test_zigzag_search_is_selectable():
 def test_a_far_target_lost_after_the_turn_is_driven_towards_once():
     n, robot = nav(), Robot()
     step(n, robot, frame(path((3.2, 0.6))))  # align towards it
+    d = math.hypot(3.2, 0.6)
+    step(n, robot, frame(path((d * math.cos(0.06), d * math.sin(0.06)))))  # seen again: a bit off
     for _ in range(2):
         assert step(n, robot, EMPTY).commands == ()  # look again
     d = step(n, robot, EMPTY)
@@ -303,3 +305,11 @@ def test_a_far_target_lost_after_the_turn_is_driven_towards_once():
     for _ in range(2):
         step(n, robot, EMPTY)
     assert step(n, robot, EMPTY).state is NavState.SWEEP  # only once
+
+
+def test_a_target_seen_in_one_frame_only_is_not_driven_towards_blind():
+    n, robot = nav(), Robot()
+    step(n, robot, frame(path((3.2, 0.6))))
+    for _ in range(2):
+        step(n, robot, EMPTY)
+    assert step(n, robot, EMPTY).state is NavState.SWEEP

@@ -121,10 +121,11 @@ class NavigatorStatus:
 
 @dataclass(frozen=True)
 class _Expectation:
-    """Where the target should be, in the odometry frame."""
+    """Where the target should be, in the odometry frame, and in how many frames it was seen."""
 
     kind: PatternKind
     xy_m: tuple[float, float]
+    seen: int = 1
 
 
 class Navigator:
@@ -158,6 +159,7 @@ class Navigator:
         self._jumps_in_row = 0
         self._bad_frames = 0
         self._expect: _Expectation | None = None
+        self._lost: _Expectation | None = None  # the last expectation a search gave up
         self._route_heading_rad: float | None = None  # odometry heading of the route here
         self._visited: list[tuple[float, float]] = []  # path patterns reached, this direction
         self.revisits_rejected = 0
@@ -287,7 +289,12 @@ class Navigator:
         """floorpilot mode: a target seen, turned to and then lost (a far pattern seen end-on
         is harder to see than from the side) is driven towards once, to `approach_stop_m`
         short of where odometry puts it, and looked for again from there."""
-        if not self.closed_loop or self._expect is None or self._drove_blind:
+        if (
+            not self.closed_loop
+            or self._expect is None
+            or self._expect.seen < 2  # one frame's sighting is not worth a blind drive
+            or self._drove_blind
+        ):
             return None
         x, y = to_robot(report.pose, self._expect.xy_m)
         d, bearing = math.hypot(x, y), math.atan2(y, x)
@@ -325,7 +332,7 @@ class Navigator:
     def _turn_to(self, target: Sighting, report: RobotReport) -> Decision:
         """Step 6: turn the robot (and bring the camera back ahead) to centre the target."""
         self.state, self._misses = NavState.ALIGN, 0
-        self._expect = _Expectation(target.kind, to_world(report.pose, target.reference_m))
+        self._expect = self._expectation(target, report)
         commands: tuple[Command, ...] = (Rotate(wrap_angle_rad(target.bearing_rad)),)
         if abs(report.pan_rad) >= _PAN_ZERO_RAD:
             commands = (Pan(0.0), *commands)
@@ -336,6 +343,18 @@ class Navigator:
             target,
         )
 
+    def _expectation(self, target: Sighting, report: RobotReport) -> _Expectation:
+        """The target as an expectation; seen once more when it is where the current (or the
+        last lost) expectation was."""
+        xy = to_world(report.pose, target.reference_m)
+        prior = self._expect or self._lost
+        seen = 1
+        if prior is not None:
+            tolerance_m = self.config.navigator.jump_tolerance_m + 0.1 * target.distance_m
+            if math.dist(prior.xy_m, xy) <= tolerance_m:
+                seen = prior.seen + 1
+        return _Expectation(target.kind, xy, seen)
+
     def _approach(self, target: Sighting, report: RobotReport) -> Decision:
         """Step 7 (and 8): drive to the reference circle; turn on, or arrive."""
         d = target.distance_m
@@ -344,13 +363,13 @@ class Navigator:
         self._misses = self._align_turns = 0
         if self.closed_loop and d > stop_m + _MIN_GAIN_M:
             self.state = NavState.APPROACH
-            self._expect = _Expectation(target.kind, to_world(report.pose, target.reference_m))
+            self._expect = self._expectation(target, report)
             return self._decide(
                 self._moves(d - stop_m),
                 f"{name} at {d:.2f} m: drive to {stop_m:g} m short and look again",
                 target,
             )
-        self._expect = None
+        self._expect = self._lost = None
         self._reset_search()
         if target.kind is PatternKind.PATH:
             self.state = NavState.ACQUIRE
@@ -386,7 +405,8 @@ class Navigator:
         """Step 4 from its start; in floorpilot mode first turn back onto the route's heading
         (an alignment on a false sighting must not send the search the wrong way)."""
         self._reset_search()
-        self._expect = None  # the target is lost: whatever the sweep finds is a new sighting
+        # the target is lost: whatever the sweep finds is a new sighting (or the lost one again)
+        self._lost, self._expect = self._expect or self._lost, None
         self.sweeps += 1
         self.state = NavState.SWEEP
         return self._look(0, self._back_on_route(report))

@@ -55,6 +55,9 @@ class Grouping:
     score: float
 
 
+_TRIPLE_BONUS = 1.5
+
+
 def _dist(a: Ring, b: Ring) -> float:
     return math.hypot(a.ground_m[0] - b.ground_m[0], a.ground_m[1] - b.ground_m[1])
 
@@ -118,6 +121,9 @@ def group_metric(
                     * a.fit
                     * m.fit
                     * b.fit
+                    * _size_score(a, patterns)
+                    * _size_score(m, patterns)
+                    * _size_score(b, patterns)
                 ) ** (1 / 3)
                 tail, head = (a, b) if _range(a) <= _range(b) else (b, a)
                 cands.append((3, s, Grouping(kind, colour, (tail, m, head), None, s)))
@@ -144,10 +150,16 @@ def group_metric(
 def _select(
     cands: list[tuple[int, float, Grouping]], rejected: list[RejectedGroup]
 ) -> tuple[list[Grouping], list[RejectedGroup]]:
-    """Best consistent set: larger groupings first, then by score; no ring used twice."""
+    """Best consistent set by score, no ring used twice. A triple (home, destination) counts
+    `_TRIPLE_BONUS` times its score, so a whole one beats the pairs inside it, while three
+    circles that only roughly fit (a pattern's circle and two of the floor's own motif discs)
+    lose to a pair that fits well."""
     used: set[int] = set()
     chosen: list[Grouping] = []
-    for _, _, g in sorted(cands, key=lambda c: (c[0], c[1]), reverse=True):
+    ranked = sorted(
+        cands, key=lambda c: c[1] * (_TRIPLE_BONUS if c[0] == 3 else 1.0), reverse=True
+    )
+    for _, _, g in ranked:
         ids = {id(r) for r in g.rings}
         if ids & used:
             rejected.append(
