@@ -307,9 +307,12 @@ def test_a_far_target_lost_after_the_turn_is_driven_towards_once():
     assert step(n, robot, EMPTY).state is NavState.SWEEP  # only once
 
 
-def test_a_target_seen_in_one_frame_only_is_not_driven_towards_blind():
+def test_a_target_seen_in_one_frame_only_is_driven_towards_half_way():
     n, robot = nav(), Robot()
     step(n, robot, frame(path((3.2, 0.6))))
     for _ in range(2):
         step(n, robot, EMPTY)
-    assert step(n, robot, EMPTY).state is NavState.SWEEP
+    d = step(n, robot, EMPTY)
+    assert d.state is NavState.APPROACH
+    moves = [c for c in d.commands if isinstance(c, Move)]
+    assert sum(m.distance_m for m in moves) == pytest.approx(math.hypot(3.2, 0.6) / 2)

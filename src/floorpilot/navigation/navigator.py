@@ -292,7 +292,6 @@ class Navigator:
         if (
             not self.closed_loop
             or self._expect is None
-            or self._expect.seen < 2  # one frame's sighting is not worth a blind drive
             or self._drove_blind
         ):
             return None
@@ -304,9 +303,13 @@ class Navigator:
         self._drove_blind, self._misses = True, 0
         self.state = NavState.APPROACH
         turn: tuple[Command, ...] = (Rotate(bearing),) if abs(bearing) > 1e-3 else ()
+        # seen in one frame only, it may have been a false sighting: go half-way, not all the way
+        drive_m = d - stop_m if self._expect.seen >= 2 else max(d / 2, d - stop_m - 1.0)
+        drive_m = min(drive_m, d - stop_m)
         return self._decide(
-            (*turn, *self._moves(d - stop_m)),
-            f"target not in view: drive towards where it was seen ({d:.2f} m), look again",
+            (*turn, *self._moves(drive_m)),
+            f"target not in view: drive {drive_m:.2f} m towards where it was seen "
+            f"({d:.2f} m), look again",
         )
 
     def _relook(self) -> bool:
