@@ -287,13 +287,10 @@ class Navigator:
 
     def _towards_expected(self, report: RobotReport) -> Decision | None:
         """floorpilot mode: a target seen, turned to and then lost (a far pattern seen end-on
-        is harder to see than from the side) is driven towards once, to `approach_stop_m`
-        short of where odometry puts it, and looked for again from there."""
-        if (
-            not self.closed_loop
-            or self._expect is None
-            or self._drove_blind
-        ):
+        is harder to see than from the side) is driven towards once — to `approach_stop_m`
+        short of where odometry puts it when it was seen in two frames, half-way when in one
+        — and looked for again from there."""
+        if not self.closed_loop or self._expect is None or self._drove_blind:
             return None
         x, y = to_robot(report.pose, self._expect.xy_m)
         d, bearing = math.hypot(x, y), math.atan2(y, x)
