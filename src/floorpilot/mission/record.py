@@ -237,9 +237,7 @@ class MissionRecorder:
             self._gif_frames = []
 
     # ---- end -----------------------------------------------------------------------------
-    def finish(
-        self, summary: dict[str, Any], plot: PlotFn | None = None
-    ) -> dict[str, Any]:
+    def finish(self, summary: dict[str, Any], plot: PlotFn | None = None) -> dict[str, Any]:
         """Close the video, draw the plot (`plot(track, path, summary)`), write the summary.
         Each part is attempted even when an earlier one fails; failures are named in the
         summary's `artifact_errors`."""
