@@ -13,6 +13,7 @@ import pytest
 from floorpilot.config import load_config
 from floorpilot.io.frames import FrameStatus, SourceEvent, SourceState
 from floorpilot.link.client import RobotLink
+from floorpilot.link.drivers import planned_duration_s
 from floorpilot.mission import (
     LinkSink,
     SimSink,
@@ -21,7 +22,7 @@ from floorpilot.mission import (
     run_sim_mission,
     sim_mission,
 )
-from floorpilot.mission.sinks import dead_reckon, expected_duration_s
+from floorpilot.mission.sinks import dead_reckon
 from floorpilot.navigation.commands import Move, Pan, Rotate, Stop
 from floorpilot.navigation.navigator import Navigator
 from floorpilot.sim.robot import SimRobot
@@ -167,9 +168,9 @@ def test_dead_reckoning_and_durations():
     assert p.heading_rad == pytest.approx(-math.pi / 2)
     assert dead_reckon(p, Pan(0.3)) == p
     cfg = load_config(None, {}).robot
-    assert expected_duration_s(Move(-0.5), cfg) == pytest.approx(2.0)
-    assert expected_duration_s(Rotate(math.radians(90)), cfg) == pytest.approx(1.5)
-    assert expected_duration_s(Pan(math.radians(60)), cfg, math.radians(-60)) == pytest.approx(1.0)
+    assert planned_duration_s(Move(-0.5), cfg, 0.0) == pytest.approx(2.0)
+    assert planned_duration_s(Rotate(math.radians(90)), cfg, 0.0) == pytest.approx(1.5)
+    assert planned_duration_s(Pan(math.radians(60)), cfg, math.radians(-60)) == pytest.approx(1.0)
 
 
 def test_sim_sink_reports_the_site_edge():

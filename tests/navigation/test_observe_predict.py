@@ -13,11 +13,11 @@ from floorpilot import detect
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.measures import Travel
-from floorpilot.navigation.observe import forward_sightings, to_robot, to_world
+from floorpilot.navigation.observe import forward_sightings
 from floorpilot.navigation.predict import predict_frame
 from floorpilot.patterns.layout import PatternKind
 from floorpilot.sim.render import Renderer
-from floorpilot.sim.site import Pose
+from floorpilot.sim.site import Pose, to_robot, to_world
 from floorpilot.sim.world import generate_site_seeded
 
 from .scripted import frame, goal, path

@@ -24,8 +24,8 @@ from floorpilot.link.log import command_to_dict
 from floorpilot.mission.sinks import SinkResult
 from floorpilot.navigation.commands import Command
 from floorpilot.navigation.navigator import NavState
-from floorpilot.navigation.observe import Sighting, to_world
-from floorpilot.sim.site import Pose
+from floorpilot.navigation.observe import Sighting
+from floorpilot.sim.site import Pose, to_world
 from floorpilot.vision.overlay import draw_overlay
 from floorpilot.vision.result import FrameResult
 

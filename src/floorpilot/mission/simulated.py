@@ -22,7 +22,7 @@ from floorpilot.io.simulated import SimSource
 from floorpilot.mission.judge import judge_mission
 from floorpilot.mission.loop import MissionResult, TruthProbe, run_mission
 from floorpilot.mission.plot import plot_trajectory
-from floorpilot.mission.record import Track
+from floorpilot.mission.record import Track, pose_dict
 from floorpilot.mission.sinks import SimSink
 from floorpilot.navigation.navigator import Navigator
 from floorpilot.sim.render import Renderer, RenderOptions
@@ -148,11 +148,7 @@ def run_sim_mission(
             "lux": round(mission.lux, 1),
             "routes": [r.colour for r in mission.site.routes],
             "path_patterns": len(mission.route.patterns) - 2,
-            "start_pose": {
-                "x_m": round(mission.start.x_m, 4),
-                "y_m": round(mission.start.y_m, 4),
-                "heading_deg": round(math.degrees(mission.start.heading_rad), 2),
-            },
+            "start_pose": pose_dict(mission.start),
         },
         **(extra or {}),
     }

@@ -11,7 +11,9 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from floorpilot.config import RobotConfig
+from floorpilot.geometry.measures import wrap_angle_rad
 from floorpilot.link.client import RobotLink
+from floorpilot.link.drivers import planned_duration_s
 from floorpilot.link.protocol import ResultCode
 from floorpilot.link.values import SubmitRefused
 from floorpilot.navigation.commands import Command, Move, Pan, Rotate, Stop
@@ -24,7 +26,6 @@ __all__ = [
     "SimSink",
     "SinkResult",
     "dead_reckon",
-    "expected_duration_s",
 ]
 
 
@@ -62,20 +63,8 @@ def dead_reckon(pose: Pose, command: Command) -> Pose:
             pose.heading_rad,
         )
     if isinstance(command, Rotate):
-        h = pose.heading_rad + command.angle_rad
-        return Pose(pose.x_m, pose.y_m, math.atan2(math.sin(h), math.cos(h)))
+        return Pose(pose.x_m, pose.y_m, wrap_angle_rad(pose.heading_rad + command.angle_rad))
     return pose
-
-
-def expected_duration_s(command: Command, robot: RobotConfig, pan_from_rad: float = 0.0) -> float:
-    """How long `command` takes at the robot's top speeds."""
-    if isinstance(command, Move):
-        return abs(command.distance_m) / robot.max_speed_m_s
-    if isinstance(command, Rotate):
-        return abs(command.angle_rad) / math.radians(robot.max_turn_rate_deg_s)
-    if isinstance(command, Pan):
-        return abs(command.angle_rad - pan_from_rad) / math.radians(robot.pan_rate_deg_s)
-    return 0.0
 
 
 class SimSink:
@@ -127,7 +116,7 @@ class LinkSink:
         ticket = self.link.submit(command)
         if isinstance(ticket, SubmitRefused):
             return SinkResult(False, ticket.reason.value, ticket.detail, 0.0)
-        budget_s = 1.5 * expected_duration_s(command, self.robot, self._pan_rad) + self.pause_s
+        budget_s = 1.5 * planned_duration_s(command, self.robot, self._pan_rad) + self.pause_s
         result = self.link.wait_result(ticket.ticket, budget_s)
         if result is None:
             return SinkResult(

@@ -34,10 +34,10 @@ from enum import StrEnum
 from floorpilot.config import Config
 from floorpilot.geometry.measures import Travel, wrap_angle_rad
 from floorpilot.navigation.commands import Command, Move, Pan, Rotate, Stop
-from floorpilot.navigation.observe import Sighting, forward_sightings, to_robot, to_world
+from floorpilot.navigation.observe import Sighting, forward_sightings
 from floorpilot.navigation.search import search_leg, sweep_pans_rad
 from floorpilot.patterns.layout import PatternKind
-from floorpilot.sim.site import Pose
+from floorpilot.sim.site import Pose, to_robot, to_world
 from floorpilot.vision.result import FrameIssue, FrameResult
 
 __all__ = [

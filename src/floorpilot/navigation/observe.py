@@ -13,29 +13,14 @@ from dataclasses import dataclass
 
 from floorpilot.geometry.measures import Travel, wrap_angle_rad
 from floorpilot.patterns.layout import PatternKind
-from floorpilot.sim.site import Pose
 from floorpilot.vision.result import FrameResult
 
-__all__ = ["Sighting", "forward_sightings", "goal_kind", "to_robot", "to_world"]
+__all__ = ["Sighting", "forward_sightings", "goal_kind"]
 
 
 def goal_kind(travel: Travel) -> PatternKind:
     """The pattern that ends a leg of the mission: Destination outbound, Home inbound."""
     return PatternKind.DESTINATION if travel is Travel.OUTBOUND else PatternKind.HOME
-
-
-def to_world(pose: Pose, xy_robot_m: tuple[float, float]) -> tuple[float, float]:
-    """A robot-frame floor point in the frame of `pose`."""
-    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-    x, y = xy_robot_m
-    return (pose.x_m + c * x - s * y, pose.y_m + s * x + c * y)
-
-
-def to_robot(pose: Pose, xy_world_m: tuple[float, float]) -> tuple[float, float]:
-    """A floor point of the frame of `pose` in the robot frame."""
-    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-    dx, dy = xy_world_m[0] - pose.x_m, xy_world_m[1] - pose.y_m
-    return (c * dx + s * dy, -s * dx + c * dy)
 
 
 @dataclass(frozen=True)

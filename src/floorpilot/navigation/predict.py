@@ -14,8 +14,7 @@ from dataclasses import replace
 import numpy as np
 
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.navigation.observe import to_robot, to_world
-from floorpilot.sim.site import Pose
+from floorpilot.sim.site import Pose, to_robot, to_world
 from floorpilot.vision.result import DetectedCircle, DetectedPattern, FrameResult
 
 __all__ = ["predict_frame"]

@@ -28,6 +28,8 @@ __all__ = [
     "SiteError",
     "load_site",
     "save_site",
+    "to_robot",
+    "to_world",
 ]
 
 SCHEMA = "floorpilot.site/1"
@@ -64,6 +66,20 @@ class Pose:
     x_m: float
     y_m: float
     heading_rad: float = 0.0
+
+
+def to_world(pose: Pose, xy_robot_m: tuple[float, float]) -> tuple[float, float]:
+    """A floor point in the robot frame at `pose`, in the frame `pose` is given in."""
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    x, y = xy_robot_m
+    return (pose.x_m + c * x - s * y, pose.y_m + s * x + c * y)
+
+
+def to_robot(pose: Pose, xy_world_m: tuple[float, float]) -> tuple[float, float]:
+    """A floor point of the frame `pose` is given in, in the robot frame at `pose`."""
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    dx, dy = xy_world_m[0] - pose.x_m, xy_world_m[1] - pose.y_m
+    return (c * dx + s * dy, -s * dx + c * dy)
 
 
 @dataclass(frozen=True)

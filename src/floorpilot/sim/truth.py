@@ -101,12 +101,6 @@ class FrameTruth:
         }
 
 
-def _to_robot(x: float, y: float, pose: Pose) -> tuple[float, float]:
-    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-    dx, dy = x - pose.x_m, y - pose.y_m
-    return (c * dx + s * dy, -s * dx + c * dy)
-
-
 def _visibility(n_ok: int, n: int) -> Visibility:
     return Visibility.FULL if n_ok == n else Visibility.PARTIAL if n_ok else Visibility.OUT
 

@@ -394,6 +394,7 @@ def _detect_floorpilot(
     candidates, rejected = _refine(frame, boxes, thr, config, camera)
     groupings: list[Grouping] = []
     rejected_groups: list[RejectedGroup] = []
+    t_min = config.detector.t_min_area_px
     for cands in candidates.values():
         unique = _dedupe(cands)
         rings = []
@@ -402,14 +403,14 @@ def _detect_floorpilot(
         for c, ring in zip(unique, rings_of, strict=True):
             if isinstance(ring, Ring):
                 rings.append(ring)
-            elif ring is BlobRejection.NOT_ELLIPSE and c.blob.area_px >= 2 * _t_min(config):
+            elif ring is BlobRejection.NOT_ELLIPSE and c.blob.area_px >= 2 * t_min:
                 merged.append(c)
             else:
                 rejected.append(RejectedBlob(c.blob, ring))
         for c in _in_line_candidates(merged, camera, config):
             # circles in line that blur or the closing joined: split and retry
             by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
-            parts = split_merged(c, frame, by_value, (w, h), t_min_area_px=_t_min(config))
+            parts = split_merged(c, frame, by_value, (w, h), t_min_area_px=t_min)
             part_rings = _rings(parts, camera, config, noisy=thr.noisy) if parts else []
             found = [r for r in part_rings if isinstance(r, Ring)]
             if len(found) >= 2:
@@ -446,11 +447,6 @@ def _in_line_candidates(
         ):
             out.append(c)
     return out
-
-
-def _t_min(config: Config) -> int:
-    """The paper's T, the smallest blob in pixels."""
-    return config.detector.t_min_area_px
 
 
 def _dedupe(cands: list[BlobCandidate]) -> list[BlobCandidate]:
