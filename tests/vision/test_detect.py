@@ -12,9 +12,14 @@ import yaml
 
 import floorpilot
 from floorpilot.config import load_config
+from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import PatternKind
+from floorpilot.sim.render import Renderer, RenderOptions
+from floorpilot.sim.site import Pose
+from floorpilot.sim.world import generate_site_seeded
 from floorpilot.vision import FrameIssue, detect
+from floorpilot.vision.result import BlobRejection
 
 GOLDEN = Path(__file__).resolve().parents[1] / "sim" / "golden"
 CFG = load_config()
@@ -195,3 +200,48 @@ def test_paper_mode_runs_and_measures():
 
 def test_top_level_export():
     assert floorpilot.detect is detect
+
+
+def test_dark_grainy_frames_find_the_pattern_in_front():
+    """7 lx, full camera gain, JPEG: colour casts and chroma blotches move ink hues out of
+    their bands and speckle the ink; the pattern 0.8–1.3 m ahead is still found."""
+    cfg = load_config(None, {"simulator.seed": 11, "simulator.routes": 2})
+    site = generate_site_seeded(cfg)
+    camera = CameraModel.from_config(cfg.camera)
+    renderer = Renderer(site, camera, options=RenderOptions.ip_camera())
+    rng = np.random.default_rng(11)
+    found, scenes, grainy = 0, 0, 0
+    for route in site.routes:
+        for i in range(1, len(route.patterns) - 1, 2):
+            p = route.patterns[i]
+            x, y = p.reference.centre_m
+            ax, ay = p.pose.axis
+            back = rng.uniform(0.8, 1.3)
+            pose = Pose(x - back * ax, y - back * ay, math.atan2(ay, ax))
+            frame = renderer.render(pose, 0.0, 7.0, rng)
+            result = detect(frame.image, cfg)
+            grainy += result.thresholds.noisy
+            scenes += 1
+            truth = next(
+                t for t in frame.truth.patterns if t.route == route.colour and t.index == i
+            )
+            found += any(
+                d.colour == route.colour
+                and d.kind is truth.kind
+                and math.dist(d.position_m, truth.robot_xy_m) < 0.05
+                for d in result.patterns
+            )
+    assert scenes >= 8
+    assert grainy == scenes
+    assert found >= 0.8 * scenes, f"{found} of {scenes}"
+
+
+def test_every_dropped_blob_has_a_reason():
+    frame = np.full((480, 640, 3), 235, np.uint8)
+    cv2.rectangle(frame, (250, 300), (330, 330), (40, 35, 205), -1)  # red tape, not a circle
+    result = detect(frame, CFG)
+    assert not result.patterns
+    assert any(
+        r.reason is BlobRejection.NOT_ELLIPSE and r.blob.colour == "red"
+        for r in result.rejected_blobs
+    )

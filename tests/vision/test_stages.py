@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.vision.blobs import find_blobs
+from floorpilot.vision.blobs import find_blobs, find_colour_blobs, reclose
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
     eq17_residual,
@@ -23,8 +23,11 @@ from floorpilot.vision.ellipses import (
 from floorpilot.vision.pipeline import _deviation_allowed_px
 from floorpilot.vision.result import BlobRejection
 from floorpilot.vision.segment import (
+    _floor_level,
     adaptive_thresholds,
     close_mask,
+    image_noise,
+    is_noisy,
     label_image,
     paper_thresholds,
     to_hsv,
@@ -146,3 +149,96 @@ def test_closing_fills_holes():
     mask = drawn_ellipse(100, 80, 30, 20, 0)
     mask[80, 90:110:3] = 0
     assert np.count_nonzero(close_mask(mask, 1)) > np.count_nonzero(mask)
+
+
+def test_grain_tells_a_high_gain_frame_from_a_textured_one():
+    rng = np.random.default_rng(3)
+    flat = np.full((240, 320), 70, np.uint8)
+    grainy = np.clip(70 + rng.normal(0, 8, flat.shape), 0, 255).astype(np.uint8)
+    stripes = np.tile(np.where(np.arange(320) % 16 < 8, 60, 80).astype(np.uint8), (240, 1))
+    assert image_noise(flat) == 0
+    assert image_noise(grainy) >= 6
+    assert image_noise(stripes) <= 1  # texture at a coarser scale than the grain
+    assert is_noisy(70, image_noise(grainy))
+    assert not is_noisy(70, image_noise(stripes))
+    assert not is_noisy(150, image_noise(grainy))  # a bright frame is never high gain
+
+
+def test_floor_level_is_robust_to_ink_filling_the_band():
+    rng = np.random.default_rng(4)
+    floor = rng.normal(20, 5, 7000)
+    ink = rng.normal(110, 15, 3000)  # a close pattern: 30 % of the band is ink
+    values = np.clip(np.concatenate([floor, ink]), 0, 255).astype(np.uint8)
+    hist = cv2.calcHist([values.reshape(-1, 1)], [0], None, [256], [0, 256])
+    plain, robust = _floor_level(hist, robust=False), _floor_level(hist, robust=True)
+    assert plain > 60  # the 75th percentile lands in the ink
+    assert 20 < robust < 40  # the floor's top, from the lower half's spread
+    only_floor = cv2.calcHist(
+        [np.clip(floor, 0, 255).astype(np.uint8).reshape(-1, 1)], [0], None, [256], [0, 256]
+    )
+    assert abs(_floor_level(only_floor, robust=True) - _floor_level(only_floor, False)) <= 4
+
+
+def test_noisy_thresholds_widen_the_bands_and_mark_possible_ink():
+    cols = CFG.patterns.colours
+    rng = np.random.default_rng(5)
+    grey = np.clip(70 + rng.normal(0, 8, (120, 160, 3)), 0, 255).astype(np.uint8)
+    calm = adaptive_thresholds(to_hsv(np.full_like(grey, 70)), cols)
+    noisy = adaptive_thresholds(to_hsv(grey), cols)
+    assert not calm.noisy
+    assert calm.extra_bits == 0
+    assert noisy.noisy
+    assert noisy.extra_bits != 0
+    assert noisy.dark_bits == calm.dark_bits == noisy.bit("black")
+    # a hue 25° off green's centre: outside its band in good light, inside in a noisy frame
+    off = cv2.cvtColor(np.array([[[(138 + 25) // 2, 200, 160]]], np.uint8), cv2.COLOR_HSV2BGR)
+    green = noisy.bit("green")
+    assert not label_image(to_hsv(off), calm) & green
+    assert label_image(to_hsv(off), noisy) & green
+
+
+def test_reclose_mends_a_grainy_ellipse():
+    rng = np.random.default_rng(6)
+    mask = drawn_ellipse(100, 80, 60, 18, 3)
+    inside = np.argwhere(mask > 0)
+    holes = inside[rng.random(len(inside)) < 0.12]
+    mask[holes[:, 0], holes[:, 1]] = 0  # speckle holes
+    for u in range(50, 150, 9):  # and notches bitten into the rim
+        mask[95:99, u : u + 3] = 0
+    kept, _ = find_blobs(mask, "green", t_min_area_px=10)
+    cand = max(kept, key=lambda c: c.blob.area_px)
+    mended = reclose(cand, (200, 160))
+    assert mended is not None
+    allowed = _deviation_allowed_px(mended.blob.axes_px[1])
+    assert ellipse_deviation_px(cand) > ellipse_deviation_px(mended)
+    assert ellipse_deviation_px(mended) < allowed
+    major, minor = mended.blob.axes_px
+    assert abs(major - 120) < 4
+    assert abs(minor - 36) < 3
+    thin = find_blobs(drawn_ellipse(100, 80, 20, 3, 0), "green", t_min_area_px=10)[0][0]
+    assert reclose(thin, (200, 160)) is None  # too thin to close without changing it
+
+
+def test_a_grainy_inks_dark_pixels_join_its_colour():
+    cols = CFG.patterns.colours
+    thr = adaptive_thresholds(
+        to_hsv(
+            np.clip(70 + np.random.default_rng(7).normal(0, 8, (60, 80, 3)), 0, 255).astype(
+                np.uint8
+            )
+        ),
+        cols,
+    )
+    assert thr.noisy
+    green, black = thr.bit("green"), thr.bit("black")
+    ellipse = drawn_ellipse(100, 80, 50, 20, 0) > 0
+    labels = np.zeros(ellipse.shape, np.uint8)
+    labels[ellipse] = green
+    labels[:80][ellipse[:80]] = black  # the ink's upper half fell below the darkness threshold
+    names = thr.names
+    weak = thr.dark_bits | thr.extra_bits
+    kept, _, _ = find_colour_blobs(labels, names, s_se_px=1, t_min_area_px=30, weak_bits=weak)
+    assert [c.blob.colour for c in kept] == ["green"]
+    assert abs(kept[0].blob.area_px - ellipse.sum()) < 0.02 * ellipse.sum()
+    split, _, _ = find_colour_blobs(labels, names, s_se_px=1, t_min_area_px=30)
+    assert sorted(c.blob.colour for c in split) == ["black", "green"]  # good light: two inks

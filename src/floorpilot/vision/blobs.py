@@ -25,6 +25,7 @@ __all__ = [
     "find_blobs",
     "find_colour_blobs",
     "moment_ellipse",
+    "reclose",
     "split_merged",
 ]
 
@@ -130,6 +131,21 @@ def find_blobs(
     return kept, _near_misses(stats, small, colour, offset_px)
 
 
+def _dominant(region: Image, strong: int, names: tuple[str, ...]) -> str | None:
+    """The colour (of the `strong` bits) that a component's labels are mostly made of: it
+    covers a third of the component and any other at most a fifth as much; else None."""
+    counts = [
+        (int(np.count_nonzero(region & (1 << k))), k)
+        for k in range(len(names))
+        if strong & (1 << k)
+    ]
+    counts.sort(reverse=True)
+    best, k = counts[0]
+    if best < region.size / 3 or (len(counts) > 1 and counts[1][0] > best / 5):
+        return None
+    return names[k]
+
+
 def find_colour_blobs(
     labels: Image,
     names: tuple[str, ...],
@@ -139,10 +155,16 @@ def find_colour_blobs(
     offset_px: tuple[int, int] = (0, 0),
     image_size_px: tuple[int, int] | None = None,
     prefilter: Prefilter | None = None,
+    weak_bits: int = 0,
+    extra_bits: int = 0,
 ) -> tuple[list[BlobCandidate], list[RejectedBlob], int]:
     """Blobs of every colour of a label image (bit k = colour `names[k]`) in one pass: one
     closing and one labelling of the union, then each component's colour from its bits.
     `prefilter(stats, centroids)` may drop components cheaply, before any measuring.
+    `extra_bits`: label bits that are no colour (`names`). `weak_bits`: bits (a dark colour's,
+    or extra ones) whose pixels join a component's colour when one hue colour (not a weak bit)
+    covers at least half of it — in a noisy frame a coloured ink's grainy pixels fall below the
+    darkness threshold or out of its hue band, and patterns never overlap, so they are one ink.
     Returns (blobs, rejected, number of components dropped by the prefilter)."""
     union = cv2.compare(labels, 0, cv2.CMP_GT)  # type: ignore[call-overload]
     k_se = 2 * s_se_px + 1
@@ -162,6 +184,12 @@ def find_colour_blobs(
         x, y, w, h = (int(v) for v in stats[i, :4])
         comp = (cc[y : y + h, x : x + w] == i).astype(np.uint8)
         bits = int(np.bitwise_or.reduce(labels[y : y + h, x : x + w][comp > 0], initial=0))
+        strong = bits & ~weak_bits & ~extra_bits
+        if bits & weak_bits and strong:
+            name = _dominant(labels[y : y + h, x : x + w][comp > 0], strong, names)
+            if name is not None:
+                kept.append(_measure(comp, stats[i], name, offset_px, size))
+                continue
         for k, name in enumerate(names):
             if not bits & (1 << k):
                 continue
@@ -233,3 +261,26 @@ def split_merged(
         if len(parts) >= 2:
             return parts
     return []
+
+
+def reclose(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidate | None:
+    """The blob closed with an elliptical element a fifth of its minor axis wide, its largest
+    part re-measured; None when it is too thin to gain from it. For a noisy (high-gain) frame,
+    whose ink has speckle holes and a ragged rim: closing leaves a true ellipse as it is (a
+    convex shape is closed already) and fills the noise."""
+    radius = int(cand.blob.axes_px[1] / 10)
+    if radius < 1:
+        return None
+    k = 2 * radius + 1
+    padded = cv2.copyMakeBorder(cand.mask, radius, radius, radius, radius, cv2.BORDER_CONSTANT)
+    element = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    closed = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, element)
+    closed = cv2.morphologyEx(closed, cv2.MORPH_OPEN, element)[radius:-radius, radius:-radius]
+    n, labels, stats, _ = _components(np.ascontiguousarray(closed))
+    if n < 2:
+        return None
+    i = 1 + int(np.argmax(stats[1:n, 4]))
+    x, y, w, h = (int(v) for v in stats[i, :4])
+    part = np.ascontiguousarray((labels[y : y + h, x : x + w] == i).astype(np.uint8))
+    u0, v0 = cand.blob.bbox_px[:2]
+    return _measure(part, stats[i], cand.blob.colour, (u0, v0), image_size_px)

@@ -29,6 +29,7 @@ from floorpilot.vision.blobs import (
     Prefilter,
     find_blobs,
     find_colour_blobs,
+    reclose,
     split_merged,
 )
 from floorpilot.vision.check import check_frame
@@ -54,6 +55,7 @@ from floorpilot.vision.segment import (
     adaptive_thresholds,
     close_mask,
     colour_mask,
+    image_noise,
     label_image,
     paper_thresholds,
     thresholds_from,
@@ -183,7 +185,8 @@ def _coarse_boxes(
     is kept when its width could be a pattern circle's at its place in the image."""
     small = cv2.resize(frame, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
     hsv = to_hsv(small)
-    thr = adaptive_thresholds(hsv[::2, ::2], config.patterns.colours)
+    grain = image_noise(hsv[..., 2])
+    thr = adaptive_thresholds(hsv[::2, ::2], config.patterns.colours, noise_v=grain)
     coarse = _coarse_thresholds(thr, config)
     labels = label_image(hsv, coarse)
     h, w = frame.shape[:2]
@@ -264,15 +267,16 @@ def _refine(
     regions = _merge_boxes([b for bs in boxes.values() for b in bs])
     if sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for b in regions) > 0.5 * w * h:
         regions = [(0, 0, w - 1, h - 1)]  # most of the frame: one full pass is cheaper
-    wanted = 0
+    wanted = thr.extra_bits
     for name in boxes:
         wanted |= thr.bit(name)
     prefilter = _size_prefilter(camera, config)
+    weak_bits = thr.dark_bits | thr.extra_bits if thr.noisy else 0
     found: dict[str, list[BlobCandidate]] = {}
     rejected: list[RejectedBlob] = []
     for u0, v0, u1, v1 in regions:
         labels = label_image(to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1]), thr)
-        if wanted != (1 << len(thr.names)) - 1:
+        if wanted != (1 << len(thr.names)) - 1 | thr.extra_bits:
             labels = cv2.bitwise_and(labels, wanted)  # type: ignore[call-overload]
         kept, rej, _ = find_colour_blobs(
             labels,
@@ -282,6 +286,8 @@ def _refine(
             offset_px=(u0, v0),
             image_size_px=(w, h),
             prefilter=prefilter,
+            weak_bits=weak_bits,
+            extra_bits=thr.extra_bits,
         )
         for c in kept:
             found.setdefault(c.blob.colour, []).append(c)
@@ -399,6 +405,8 @@ def _detect_floorpilot(
         unique = _dedupe(cands)
         rings = []
         rings_of = _rings(unique, camera, config, noisy=thr.noisy)
+        if thr.noisy:
+            rings_of = _reclosed(unique, rings_of, camera, config, (w, h))
         merged: list[BlobCandidate] = []
         for c, ring in zip(unique, rings_of, strict=True):
             if isinstance(ring, Ring):
@@ -407,7 +415,12 @@ def _detect_floorpilot(
                 merged.append(c)
             else:
                 rejected.append(RejectedBlob(c.blob, ring))
-        for c in _in_line_candidates(merged, camera, config):
+        in_line = _in_line_candidates(merged, camera, config)
+        split = {id(c) for c in in_line}
+        rejected += [
+            RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE) for c in merged if id(c) not in split
+        ]
+        for c in in_line:
             # circles in line that blur or the closing joined: split and retry
             by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
             parts = split_merged(c, frame, by_value, (w, h), t_min_area_px=t_min)
@@ -421,6 +434,26 @@ def _detect_floorpilot(
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
+
+
+def _reclosed(
+    cands: list[BlobCandidate],
+    rings: list[Ring | BlobRejection],
+    camera: CameraModel,
+    config: Config,
+    size: tuple[int, int],
+) -> list[Ring | BlobRejection]:
+    """A noisy frame's non-elliptical blobs tested again after a closing sized to each."""
+    out = list(rings)
+    for i, (c, ring) in enumerate(zip(cands, rings, strict=True)):
+        if ring is not BlobRejection.NOT_ELLIPSE or c.blob.touches_edge:
+            continue
+        closed = reclose(c, size)
+        if closed is not None:
+            again = _rings([closed], camera, config, noisy=True)[0]
+            if isinstance(again, Ring):
+                out[i] = again
+    return out
 
 
 def _in_line_candidates(

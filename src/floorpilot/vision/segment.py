@@ -32,6 +32,8 @@ __all__ = [
     "adaptive_thresholds",
     "close_mask",
     "colour_mask",
+    "image_noise",
+    "is_noisy",
     "label_image",
     "paper_thresholds",
     "thresholds_from",
@@ -51,14 +53,39 @@ class Thresholds:
     v_gate: tuple[int, ...]  # hue colours: least V; value colours: greatest V
     lut: Image  # (256, 1, 3) uint8 tables for H, S, V
     median_v: float = 255.0  # the frame's median brightness (255: not measured)
+    noise_v: float = 0.0  # the frame's grain (`image_noise`; 0: not measured)
+    dark_bits: int = 0  # the bits of the colours segmented by value
+    extra_bits: int = 0  # bits beyond the colours: pixels that may be ink of any colour
 
     @property
     def noisy(self) -> bool:
-        """A dark frame (high camera gain): outlines are rougher."""
-        return self.median_v < 100
+        """A dark, grainy frame (high camera gain): hue and outlines are rougher."""
+        return is_noisy(self.median_v, self.noise_v)
 
     def bit(self, colour: str) -> int:
         return 1 << self.names.index(colour)
+
+
+NOISY_MEDIAN_V = 100  # a frame darker than this (median V) ...
+NOISY_GRAIN_V = 3.0  # ... and at least this grainy is segmented as a high-gain frame
+NOISY_BAND_SCALE = 1.5  # hue bands widen by this in such a frame: its colour casts drift
+NOISY_CHROMA_MARGIN = 10  # such a frame's ink of any hue: S this far above the strictest colour's
+NOISY_DIM_FRACTION = 0.7  # ... and its ink of any colour: V below this fraction of the median
+_SECOND_DIFF = np.array([[1.0, -2.0, 1.0]], np.float32)
+
+
+def is_noisy(median_v: float, noise_v: float) -> bool:
+    """High camera gain: a dark frame whose grain is well above JPEG and texture levels."""
+    return median_v < NOISY_MEDIAN_V and noise_v >= NOISY_GRAIN_V
+
+
+def image_noise(v: Image) -> float:
+    """The grain of a brightness channel: the median absolute horizontal second difference
+    over every 4th row (about 1 for a well-lit webcam frame at half resolution, 4–7 for one in
+    the dark at full gain; floor texture adds less than gain does)."""
+    rows = np.ascontiguousarray(v[::4])
+    second = cv2.convertScaleAbs(cv2.filter2D(rows, cv2.CV_16S, _SECOND_DIFF))
+    return _percentile(cv2.calcHist([second], [0], None, [256], [0, 256]), 0.5)
 
 
 def to_hsv(bgr: Image) -> Image:
@@ -75,15 +102,24 @@ def _hue_table(hue_deg: float, band_deg: float) -> NDArray[np.bool_]:
     return table
 
 
-def _hue_mask(spec: ColourSpec) -> NDArray[np.bool_]:
-    return _hue_table(spec.hue_deg, spec.hue_band_deg)
+def _hue_mask(spec: ColourSpec, band_scale: float = 1.0) -> NDArray[np.bool_]:
+    return _hue_table(spec.hue_deg, spec.hue_band_deg * band_scale)
 
 
 def thresholds_from(
-    colours: Mapping[str, ColourSpec], s_min: Sequence[int], v_gate: Sequence[int]
+    colours: Mapping[str, ColourSpec],
+    s_min: Sequence[int],
+    v_gate: Sequence[int],
+    band_scale: float = 1.0,
+    chroma: bool = False,
+    dim_v: int | None = None,
 ) -> Thresholds:
     """Thresholds from explicit numbers: per colour the least S (hue colours) and the V gate
-    (least V for hue colours, greatest V for value colours)."""
+    (least V for hue colours, greatest V for value colours); hue bands `band_scale` times the
+    configured half-width. Where bits are free beyond the colours, `Thresholds.extra_bits`
+    mark pixels that may be ink of any colour: with `chroma`, pixels more saturated than the
+    strictest hue colour asks (plus `NOISY_CHROMA_MARGIN`), whatever their hue; with `dim_v`,
+    pixels no brighter than it."""
     names = tuple(colours)
     if len(names) > MAX_COLOURS:
         raise ValueError(f"detector: {len(names)} colours configured; at most {MAX_COLOURS}")
@@ -96,14 +132,31 @@ def thresholds_from(
             tables[:, 1] |= bit
             tables[levels <= v_gate[k], 2] |= bit
         else:
-            tables[_hue_mask(spec), 0] |= bit
+            tables[_hue_mask(spec, band_scale), 0] |= bit
             tables[levels >= s_min[k], 1] |= bit
             tables[levels >= v_gate[k], 2] |= bit
+    dark = [k for k, c in enumerate(colours.values()) if c.segment_by == "value"]
+    hue_colours = [k for k in range(len(names)) if k not in dark]
+    extra, free = 0, len(names)
+    if chroma and hue_colours and free < MAX_COLOURS:  # saturated, of any hue
+        bit = np.uint8(1 << free)
+        tables[:, 0] |= bit
+        tables[levels >= max(s_min[k] for k in hue_colours) + NOISY_CHROMA_MARGIN, 1] |= bit
+        tables[levels >= min(v_gate[k] for k in hue_colours), 2] |= bit
+        extra, free = extra | (1 << free), free + 1
+    if dim_v is not None and free < MAX_COLOURS:  # darker than the floor, of any colour
+        bit = np.uint8(1 << free)
+        tables[:, 0] |= bit
+        tables[:, 1] |= bit
+        tables[levels <= dim_v, 2] |= bit
+        extra |= 1 << free
     return Thresholds(
         names,
         tuple(int(v) for v in s_min),
         tuple(int(v) for v in v_gate),
         tables.reshape(256, 1, 3),
+        dark_bits=sum(1 << k for k in dark),
+        extra_bits=extra,
     )
 
 
@@ -121,32 +174,52 @@ def _percentile(hist: NDArray[Any], q: float) -> float:
     return float(np.searchsorted(cum, q * total)) if total > 0 else 0.0
 
 
-def adaptive_thresholds(hsv: Image, colours: Mapping[str, ColourSpec]) -> Thresholds:
-    """Thresholds adapted to this frame (`hsv` may be a reduced copy).
+def _floor_level(hist: NDArray[Any], robust: bool) -> float:
+    """The top of the floor's saturation in a hue band: the 75th percentile, unless ink fills
+    much of the band (a pattern close in front), when the lower half's spread says where the
+    floor ends (median + 2 × (median − 25th percentile))."""
+    p25, p50, p75 = (_percentile(hist, q) for q in (0.25, 0.5, 0.75))
+    if not robust:
+        return p75
+    return min(p75, p50 + 2.0 * (p50 - p25))
 
-    Hue colours: S threshold = 75th percentile of the saturation the frame shows inside the
-    colour's hue band, plus a margin, never above the configured S (so a view filled with ink
+
+def adaptive_thresholds(
+    hsv: Image, colours: Mapping[str, ColourSpec], *, noise_v: float | None = None
+) -> Thresholds:
+    """Thresholds adapted to this frame (`hsv` may be a reduced copy; `noise_v` its grain
+    measured on a finer copy, else measured on `hsv`).
+
+    Hue colours: S threshold = the top of the floor's saturation inside the colour's hue band
+    (`_floor_level`), plus a margin, never above the configured S (so a view filled with ink
     keeps the configured threshold) and never below 25; V gate = a fifth of the median V, so
     dark noise, whose hue is meaningless, is not read as colour. Black: V threshold = 45 % of
-    the median V, never above the configured one."""
+    the median V, never above the configured one. A dark, grainy frame (`is_noisy`) widens
+    the hue bands by `NOISY_BAND_SCALE` (its casts and chroma noise move ink hues) and reads
+    the floor's level robustly to ink filling the band."""
     hsv = np.ascontiguousarray(hsv)
     median_v = _percentile(cv2.calcHist([hsv], [2], None, [256], [0, 256]), 0.5)
     v_gate = max(12, int(0.2 * median_v))
     hue = hsv[..., 0]
     bright = cv2.compare(hsv[..., 2], v_gate, cv2.CMP_GE)  # type: ignore[call-overload]
+    grain = image_noise(hsv[..., 2]) if noise_v is None else noise_v
+    noisy = is_noisy(median_v, grain)
+    band_scale = NOISY_BAND_SCALE if noisy else 1.0
     s_mins, gates = [], []
     for spec in colours.values():
         if spec.segment_by == "value":
             s_mins.append(0)
             gates.append(int(min(spec.v_max, max(8.0, 0.45 * median_v))))
             continue
-        band = cv2.LUT(hue, _hue_mask(spec).astype(np.uint8) * 255)
+        band = cv2.LUT(hue, _hue_mask(spec, band_scale).astype(np.uint8) * 255)
         mask = cv2.bitwise_and(band, bright)
         hist = cv2.calcHist([hsv], [1], mask, [256], [0, 256])
-        floor_s = _percentile(hist, 0.75) if float(hist.sum()) > 16 else 0.0
+        floor_s = _floor_level(hist, noisy) if float(hist.sum()) > 16 else 0.0
         s_mins.append(int(min(spec.s_min, max(25.0, floor_s + 25.0))))
         gates.append(v_gate)
-    return replace(thresholds_from(colours, s_mins, gates), median_v=median_v)
+    dim_v = int(NOISY_DIM_FRACTION * median_v) if noisy else None
+    thr = thresholds_from(colours, s_mins, gates, band_scale, chroma=noisy, dim_v=dim_v)
+    return replace(thr, median_v=median_v, noise_v=grain)
 
 
 def label_image(hsv: Image, thresholds: Thresholds) -> Image:
