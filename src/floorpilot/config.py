@@ -220,6 +220,20 @@ class DetectorConfig(_Model):
     full_search_every: int = Field(
         5, ge=1, le=1000, description="tracking: search the whole frame at least every N frames"
     )
+    adaptive_s_max: int = Field(
+        50,
+        ge=0,
+        le=255,
+        description="floorpilot mode: ceiling of the adaptive saturation threshold (the rim "
+        "cut then sizes each blob; dark, grainy frames keep the colour's own S)",
+    )
+    rim_level: float = Field(
+        0.3,
+        ge=0,
+        lt=1,
+        description="floorpilot mode: where a blob's rim is cut, from floor (0) to ink (1) "
+        "strength; 0 keeps the frame's threshold",
+    )
 
 
 class NavigatorConfig(_Model):

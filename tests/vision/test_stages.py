@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.vision.blobs import find_blobs, find_colour_blobs, reclose
+from floorpilot.vision.blobs import RimCut, find_blobs, find_colour_blobs, reclose
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
     eq17_residual,
@@ -242,3 +242,25 @@ def test_a_grainy_inks_dark_pixels_join_its_colour():
     assert abs(kept[0].blob.area_px - ellipse.sum()) < 0.02 * ellipse.sum()
     split, _, _ = find_colour_blobs(labels, names, s_se_px=1, t_min_area_px=30)
     assert sorted(c.blob.colour for c in split) == ["black", "green"]  # good light: two inks
+
+
+def test_rim_cut_sizes_blurred_ink_and_parts_joined_circles():
+    """Two circles in line, blurred together; a lenient threshold joins them into one blob,
+    the rim cut half-way between floor and ink gives back both at their true size."""
+    a = drawn_ellipse(70, 80, 30, 10, 0) > 0
+    b = drawn_ellipse(140, 80, 30, 10, 0) > 0
+    sat = np.where(a | b, 200, 15).astype(np.float32)
+    sat[76:85, 100:111] = 80  # ink bled across the gap (JPEG chroma)
+    sat = cv2.GaussianBlur(sat, (0, 0), 2.0).astype(np.uint8)
+    labels = np.where(sat >= 40, 1, 0).astype(np.uint8)  # one colour, bit 0
+    names = ("red",)
+    joined, _, _ = find_colour_blobs(labels, names, s_se_px=1, t_min_area_px=30)
+    assert len(joined) == 1
+    rim = RimCut(sat, np.zeros_like(sat), 0, (40.0,), 0.5)
+    parts, _, _ = find_colour_blobs(labels, names, s_se_px=1, t_min_area_px=30, rim=rim)
+    assert len(parts) == 2
+    for part, truth in zip(sorted(parts, key=lambda c: c.blob.centroid_px[0]), (a, b), strict=True):
+        assert abs(part.blob.area_px - truth.sum()) < 0.08 * truth.sum()
+    calm = RimCut(sat, np.zeros_like(sat), 0, (110.0,), 0.5)  # threshold already at the rim
+    kept, _, _ = find_colour_blobs(labels, names, s_se_px=1, t_min_area_px=30, rim=calm)
+    assert len(kept) == 1

@@ -22,6 +22,7 @@ from floorpilot.vision.result import Blob, BlobRejection, RejectedBlob
 __all__ = [
     "BlobCandidate",
     "Prefilter",
+    "RimCut",
     "find_blobs",
     "find_colour_blobs",
     "moment_ellipse",
@@ -54,6 +55,53 @@ def moment_ellipse(m: dict[str, float]) -> tuple[tuple[float, float], tuple[floa
 
 
 Prefilter = Callable[[NDArray[np.int32], NDArray[np.float64]], NDArray[np.bool_]]
+
+
+@dataclass(frozen=True)
+class RimCut:
+    """Cut each blob again `level` of the way from the floor round it to its own ink.
+
+    A blurred ink edge crosses half its contrast at the true rim, while a threshold low
+    enough for faint far circles sits near the floor: it inflates near blobs and joins
+    circles in line. The floor level is the median strength in the blob's bounding-box
+    corners (the paper round the ink), the ink level its 90th percentile; the cut is kept
+    when it is well above the frame's own threshold."""
+
+    saturation: Image  # the region's S channel: strength of hue colours
+    darkness: Image  # the region's 255 − V: strength of value colours
+    value_bits: int  # the colours whose strength is darkness
+    current: tuple[float, ...]  # per colour the frame's threshold, in strength units
+    level: float  # 0 = floor, 1 = ink
+
+    def parts(
+        self, comp: Image, x: int, y: int, k: int, t_min_area_px: int
+    ) -> list[tuple[Image, NDArray[np.int32]]] | None:
+        """The parts (mask, stats row in region pixels) of component `comp` (at x, y, colour
+        k) above its cut; None to keep it as it is."""
+        h, w = comp.shape
+        source = self.darkness if self.value_bits & (1 << k) else self.saturation
+        strength = source[y : y + h, x : x + w]
+        inside = comp > 0
+        around, values = strength[~inside], strength[inside]
+        if around.size < 8 or values.size == 0:
+            return None
+        floor = float(np.partition(around, around.size // 2)[around.size // 2])
+        q = int(0.9 * (values.size - 1))
+        peak = float(np.partition(values, q)[q])
+        cut = floor + self.level * (peak - floor)
+        if cut <= self.current[k] + 5:  # the frame's threshold is already about there
+            return None
+        above = cv2.compare(strength, cut, cv2.CMP_GE)  # type: ignore[call-overload]
+        n, labels, stats, _ = _components(cv2.bitwise_and(above, comp * 255))
+        out = []
+        for j in np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1:
+            sx, sy, sw, sh = (int(v) for v in stats[j, :4])
+            part = np.ascontiguousarray((labels[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
+            row = stats[j].copy()
+            row[0] += x
+            row[1] += y
+            out.append((part, row))
+        return out or None
 
 
 def _components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.float64]]:
@@ -157,6 +205,7 @@ def find_colour_blobs(
     prefilter: Prefilter | None = None,
     weak_bits: int = 0,
     extra_bits: int = 0,
+    rim: RimCut | None = None,
 ) -> tuple[list[BlobCandidate], list[RejectedBlob], int]:
     """Blobs of every colour of a label image (bit k = colour `names[k]`) in one pass: one
     closing and one labelling of the union, then each component's colour from its bits.
@@ -165,6 +214,7 @@ def find_colour_blobs(
     or extra ones) whose pixels join a component's colour when one hue colour (not a weak bit)
     covers at least half of it — in a noisy frame a coloured ink's grainy pixels fall below the
     darkness threshold or out of its hue band, and patterns never overlap, so they are one ink.
+    `rim`: cut each blob again at its own rim before measuring it (`RimCut`).
     Returns (blobs, rejected, number of components dropped by the prefilter)."""
     union = cv2.compare(labels, 0, cv2.CMP_GT)  # type: ignore[call-overload]
     k_se = 2 * s_se_px + 1
@@ -180,6 +230,14 @@ def find_colour_blobs(
         dropped = int(len(big) - np.count_nonzero(ok))
         big = big[ok]
     kept: list[BlobCandidate] = []
+
+    def emit(comp: Image, row: NDArray[np.int32], k: int) -> None:
+        parts = None
+        if rim is not None:
+            parts = rim.parts(comp, int(row[0]), int(row[1]), k, t_min_area_px)
+        for mask, r in parts or [(comp, row)]:
+            kept.append(_measure(mask, r, names[k], offset_px, size))
+
     for i in big:
         x, y, w, h = (int(v) for v in stats[i, :4])
         comp = (cc[y : y + h, x : x + w] == i).astype(np.uint8)
@@ -190,11 +248,11 @@ def find_colour_blobs(
             if name is not None:
                 kept.append(_measure(comp, stats[i], name, offset_px, size))
                 continue
-        for k, name in enumerate(names):
+        for k in range(len(names)):
             if not bits & (1 << k):
                 continue
             if bits == 1 << k:  # one colour: the component as closed
-                kept.append(_measure(comp, stats[i], name, offset_px, size))
+                emit(comp, stats[i], k)
                 continue
             sub = ((labels[y : y + h, x : x + w] & (1 << k)) > 0).astype(np.uint8) & comp
             if s_se_px > 0:
@@ -206,7 +264,7 @@ def find_colour_blobs(
                 row = ss[j].copy()
                 row[0] += x
                 row[1] += y
-                kept.append(_measure(part, row, name, offset_px, size))
+                emit(part, row, k)
     return kept, [], dropped
 
 

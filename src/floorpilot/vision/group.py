@@ -156,9 +156,7 @@ def _select(
     lose to a pair that fits well."""
     used: set[int] = set()
     chosen: list[Grouping] = []
-    ranked = sorted(
-        cands, key=lambda c: c[1] * (_TRIPLE_BONUS if c[0] == 3 else 1.0), reverse=True
-    )
+    ranked = sorted(cands, key=lambda c: c[1] * (_TRIPLE_BONUS if c[0] == 3 else 1.0), reverse=True)
     for _, _, g in ranked:
         ids = {id(r) for r in g.rings}
         if ids & used:

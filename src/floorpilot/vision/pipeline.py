@@ -27,6 +27,7 @@ from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import (
     BlobCandidate,
     Prefilter,
+    RimCut,
     find_blobs,
     find_colour_blobs,
     reclose,
@@ -171,11 +172,36 @@ def _coarse_thresholds(thr: Thresholds, config: Config) -> Thresholds:
     return thresholds_from(colours, s_min, gates)
 
 
-def _expected_width_px(uv: NDArray[np.float64], camera: CameraModel) -> NDArray[np.float64]:
-    """Pixels per metre of floor seen side-on at each pixel (NaN above the horizon)."""
-    ground = camera.pixel_to_ground(uv).xy_m
+_WIDTH_GRID_PX = 8  # spacing of the cached pixels-per-metre map
+
+
+@functools.lru_cache(maxsize=16)
+def _width_map(camera: CameraModel) -> NDArray[np.float64]:
+    """Pixels per metre of floor seen side-on, on a grid every `_WIDTH_GRID_PX` pixels
+    (one back-projection per camera instead of one per call; NaN above the horizon)."""
+    us = np.arange(0, camera.width_px + _WIDTH_GRID_PX, _WIDTH_GRID_PX, dtype=np.float64)
+    vs = np.arange(0, camera.height_px + _WIDTH_GRID_PX, _WIDTH_GRID_PX, dtype=np.float64)
+    uu, vv = np.meshgrid(us, vs)
+    ground = camera.pixel_to_ground(np.column_stack([uu.ravel(), vv.ravel()])).xy_m
     rng = np.sqrt(ground[:, 0] ** 2 + ground[:, 1] ** 2 + camera.height_m**2)
-    return np.asarray(camera.fx_px / rng, dtype=np.float64)
+    table = np.asarray(camera.fx_px / rng, dtype=np.float64).reshape(uu.shape)
+    table.setflags(write=False)
+    return table
+
+
+def _expected_width_px(uv: NDArray[np.float64], camera: CameraModel) -> NDArray[np.float64]:
+    """Pixels per metre of floor seen side-on at each pixel (NaN above the horizon),
+    interpolated bilinearly in the camera's cached map."""
+    table = _width_map(camera)
+    rows, cols = table.shape
+    pts = np.asarray(uv, np.float64).reshape(-1, 2) / _WIDTH_GRID_PX
+    gu = np.clip(pts[:, 0], 0.0, cols - 1.000001)
+    gv = np.clip(pts[:, 1], 0.0, rows - 1.000001)
+    iu, iv = gu.astype(np.intp), gv.astype(np.intp)
+    fu, fv = gu - iu, gv - iv
+    top = table[iv, iu] * (1 - fu) + table[iv, iu + 1] * fu
+    bottom = table[iv + 1, iu] * (1 - fu) + table[iv + 1, iu + 1] * fu
+    return np.asarray(top * (1 - fv) + bottom * fv, dtype=np.float64)
 
 
 def _coarse_boxes(
@@ -186,7 +212,12 @@ def _coarse_boxes(
     small = cv2.resize(frame, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
     hsv = to_hsv(small)
     grain = image_noise(hsv[..., 2])
-    thr = adaptive_thresholds(hsv[::2, ::2], config.patterns.colours, noise_v=grain)
+    thr = adaptive_thresholds(
+        hsv[::2, ::2],
+        config.patterns.colours,
+        noise_v=grain,
+        s_max=config.detector.adaptive_s_max,
+    )
     coarse = _coarse_thresholds(thr, config)
     labels = label_image(hsv, coarse)
     h, w = frame.shape[:2]
@@ -272,10 +303,24 @@ def _refine(
         wanted |= thr.bit(name)
     prefilter = _size_prefilter(camera, config)
     weak_bits = thr.dark_bits | thr.extra_bits if thr.noisy else 0
+    current = tuple(
+        255.0 - g if thr.dark_bits & thr.bit(name) else float(s)
+        for name, s, g in zip(thr.names, thr.s_min, thr.v_gate, strict=True)
+    )
     found: dict[str, list[BlobCandidate]] = {}
     rejected: list[RejectedBlob] = []
     for u0, v0, u1, v1 in regions:
-        labels = label_image(to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1]), thr)
+        hsv = to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1])
+        labels = label_image(hsv, thr)
+        rim = None
+        if det.rim_level > 0 and not thr.noisy:
+            rim = RimCut(
+                hsv[..., 1],
+                cv2.bitwise_not(hsv[..., 2]),
+                thr.dark_bits,
+                current,
+                det.rim_level,
+            )
         if wanted != (1 << len(thr.names)) - 1 | thr.extra_bits:
             labels = cv2.bitwise_and(labels, wanted)  # type: ignore[call-overload]
         kept, rej, _ = find_colour_blobs(
@@ -288,6 +333,7 @@ def _refine(
             prefilter=prefilter,
             weak_bits=weak_bits,
             extra_bits=thr.extra_bits,
+            rim=rim,
         )
         for c in kept:
             found.setdefault(c.blob.colour, []).append(c)
@@ -396,7 +442,9 @@ def _detect_floorpilot(
         boxes, thr = _coarse_boxes(frame, config, camera)
     elif thr is None:
         sample = np.ascontiguousarray(frame[::4, ::4])
-        thr = adaptive_thresholds(to_hsv(sample), config.patterns.colours)
+        thr = adaptive_thresholds(
+            to_hsv(sample), config.patterns.colours, s_max=config.detector.adaptive_s_max
+        )
     candidates, rejected = _refine(frame, boxes, thr, config, camera)
     groupings: list[Grouping] = []
     rejected_groups: list[RejectedGroup] = []

@@ -54,6 +54,7 @@ class Thresholds:
     lut: Image  # (256, 1, 3) uint8 tables for H, S, V
     median_v: float = 255.0  # the frame's median brightness (255: not measured)
     noise_v: float = 0.0  # the frame's grain (`image_noise`; 0: not measured)
+    floor: tuple[int, ...] = ()  # per colour the floor's level: S top (hue), median V (value)
     dark_bits: int = 0  # the bits of the colours segmented by value
     extra_bits: int = 0  # bits beyond the colours: pixels that may be ink of any colour
 
@@ -185,10 +186,15 @@ def _floor_level(hist: NDArray[Any], robust: bool) -> float:
 
 
 def adaptive_thresholds(
-    hsv: Image, colours: Mapping[str, ColourSpec], *, noise_v: float | None = None
+    hsv: Image,
+    colours: Mapping[str, ColourSpec],
+    *,
+    noise_v: float | None = None,
+    s_max: int | None = None,
 ) -> Thresholds:
     """Thresholds adapted to this frame (`hsv` may be a reduced copy; `noise_v` its grain
-    measured on a finer copy, else measured on `hsv`).
+    measured on a finer copy, else measured on `hsv`; `s_max` a ceiling for the saturation
+    thresholds of frames that are not grainy).
 
     Hue colours: S threshold = the top of the floor's saturation inside the colour's hue band
     (`_floor_level`), plus a margin, never above the configured S (so a view filled with ink
@@ -205,21 +211,24 @@ def adaptive_thresholds(
     grain = image_noise(hsv[..., 2]) if noise_v is None else noise_v
     noisy = is_noisy(median_v, grain)
     band_scale = NOISY_BAND_SCALE if noisy else 1.0
-    s_mins, gates = [], []
+    s_mins, gates, floors = [], [], []
     for spec in colours.values():
         if spec.segment_by == "value":
             s_mins.append(0)
             gates.append(int(min(spec.v_max, max(8.0, 0.45 * median_v))))
+            floors.append(int(median_v))
             continue
         band = cv2.LUT(hue, _hue_mask(spec, band_scale).astype(np.uint8) * 255)
         mask = cv2.bitwise_and(band, bright)
         hist = cv2.calcHist([hsv], [1], mask, [256], [0, 256])
         floor_s = _floor_level(hist, noisy) if float(hist.sum()) > 16 else 0.0
-        s_mins.append(int(min(spec.s_min, max(25.0, floor_s + 25.0))))
+        cap = spec.s_min if noisy or s_max is None else min(spec.s_min, s_max)
+        s_mins.append(int(min(cap, max(25.0, floor_s + 25.0))))
+        floors.append(int(floor_s))
         gates.append(v_gate)
     dim_v = int(NOISY_DIM_FRACTION * median_v) if noisy else None
     thr = thresholds_from(colours, s_mins, gates, band_scale, chroma=noisy, dim_v=dim_v)
-    return replace(thr, median_v=median_v, noise_v=grain)
+    return replace(thr, median_v=median_v, noise_v=grain, floor=tuple(floors))
 
 
 def label_image(hsv: Image, thresholds: Thresholds) -> Image:
