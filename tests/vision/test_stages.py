@@ -264,3 +264,20 @@ def test_rim_cut_sizes_blurred_ink_and_parts_joined_circles():
     calm = RimCut(sat, np.zeros_like(sat), 0, (110.0,), 0.5)  # threshold already at the rim
     kept, _, _ = find_colour_blobs(labels, names, s_se_px=1, t_min_area_px=30, rim=calm)
     assert len(kept) == 1
+
+
+def test_a_circle_touching_a_wide_dark_floor_is_judged_on_its_own_width():
+    ellipse = drawn_ellipse(150, 80, 30, 12, 0) > 0
+    labels = np.zeros(ellipse.shape, np.uint8)
+    labels[:, :121] = 1  # black floor tile up to the circle's left rim (bit 0)
+    labels[ellipse] = 2  # the red circle (bit 1)
+
+    def narrow(stats, centroids):
+        return stats[:, 2] <= 80  # a circle here is at most 80 px wide
+
+    kept, _, dropped = find_colour_blobs(
+        labels, ("black", "red"), s_se_px=1, t_min_area_px=30, prefilter=narrow
+    )
+    assert [c.blob.colour for c in kept] == ["red"]
+    assert abs(kept[0].blob.area_px - ellipse.sum()) < 0.03 * ellipse.sum()
+    assert dropped == 1  # the tile

@@ -224,11 +224,11 @@ def find_colour_blobs(
     size = image_size_px or (labels.shape[1], labels.shape[0])
     areas = stats[1:n, 4]
     big = np.flatnonzero(areas >= t_min_area_px) + 1
-    dropped = 0
+    plausible = np.ones(n, bool)
+    offset = np.asarray(offset_px, np.float64)
     if prefilter is not None and len(big):
-        ok = prefilter(stats[big], centroids[big] + np.asarray(offset_px, np.float64))
-        dropped = int(len(big) - np.count_nonzero(ok))
-        big = big[ok]
+        plausible[big] = prefilter(stats[big], centroids[big] + offset)
+    dropped = 0
     kept: list[BlobCandidate] = []
 
     def emit(comp: Image, row: NDArray[np.int32], k: int) -> None:
@@ -242,8 +242,12 @@ def find_colour_blobs(
         x, y, w, h = (int(v) for v in stats[i, :4])
         comp = (cc[y : y + h, x : x + w] == i).astype(np.uint8)
         bits = int(np.bitwise_or.reduce(labels[y : y + h, x : x + w][comp > 0], initial=0))
+        colours = bits & ~extra_bits
+        if not plausible[i] and colours & (colours - 1) == 0:
+            dropped += 1  # one colour and not a circle's width: no need to look further
+            continue
         strong = bits & ~weak_bits & ~extra_bits
-        if bits & weak_bits and strong:
+        if plausible[i] and bits & weak_bits and strong:
             name = _dominant(labels[y : y + h, x : x + w][comp > 0], strong, names)
             if name is not None:
                 kept.append(_measure(comp, stats[i], name, offset_px, size))
@@ -254,11 +258,19 @@ def find_colour_blobs(
             if bits == 1 << k:  # one colour: the component as closed
                 emit(comp, stats[i], k)
                 continue
+            # several colours touch (ink beside a dark floor, clutter): each colour's own parts,
+            # each judged by its own width
             sub = ((labels[y : y + h, x : x + w] & (1 << k)) > 0).astype(np.uint8) & comp
             if s_se_px > 0:
                 sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((k_se, k_se), np.uint8))
-            sn, sl, ss, _ = _components(sub)
-            for j in np.flatnonzero(ss[1:sn, 4] >= t_min_area_px) + 1:
+            sn, sl, ss, sc = _components(sub)
+            parts = np.flatnonzero(ss[1:sn, 4] >= t_min_area_px) + 1
+            if prefilter is not None and len(parts):
+                at = np.array([x, y], np.float64) + offset
+                fits = prefilter(ss[parts], sc[parts] + at)
+                dropped += int(len(parts) - np.count_nonzero(fits))
+                parts = parts[fits]
+            for j in parts:
                 sx, sy, sw, sh = (int(v) for v in ss[j, :4])
                 part = np.ascontiguousarray((sl[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
                 row = ss[j].copy()
