@@ -220,6 +220,13 @@ class DetectorConfig(_Model):
     full_search_every: int = Field(
         5, ge=1, le=1000, description="tracking: search the whole frame at least every N frames"
     )
+    min_score: float = Field(
+        0.15,
+        ge=0,
+        le=1,
+        description="floorpilot mode: least score (fit of shape, size and spacing) of a "
+        "reported pattern",
+    )
     adaptive_s_max: int = Field(
         50,
         ge=0,

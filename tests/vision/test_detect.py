@@ -245,3 +245,11 @@ def test_every_dropped_blob_has_a_reason():
         r.reason is BlobRejection.NOT_ELLIPSE and r.blob.colour == "red"
         for r in result.rejected_blobs
     )
+
+
+def test_a_circle_mostly_outside_the_frame_is_cut_by_the_edge():
+    frame = np.full((480, 640, 3), 235, np.uint8)
+    cv2.ellipse(frame, (320, 494), (70, 16), 0, 0, 360, (40, 35, 205), -1)  # 2 rows show
+    result = detect(frame, CFG)
+    assert not result.patterns
+    assert [r.reason for r in result.rejected_blobs] == [BlobRejection.CUT_BY_EDGE]

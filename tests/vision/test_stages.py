@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import RimCut, find_blobs, find_colour_blobs, reclose
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
@@ -20,8 +21,9 @@ from floorpilot.vision.ellipses import (
     fit_circles,
     fit_floor_circle,
 )
+from floorpilot.vision.group import Ring, group_metric
 from floorpilot.vision.pipeline import _deviation_allowed_px
-from floorpilot.vision.result import BlobRejection
+from floorpilot.vision.result import Blob, BlobRejection, GroupRejection
 from floorpilot.vision.segment import (
     _floor_level,
     adaptive_thresholds,
@@ -275,9 +277,42 @@ def test_a_circle_touching_a_wide_dark_floor_is_judged_on_its_own_width():
     def narrow(stats, centroids):
         return stats[:, 2] <= 80  # a circle here is at most 80 px wide
 
-    kept, _, dropped = find_colour_blobs(
+    kept, rejected, dropped = find_colour_blobs(
         labels, ("black", "red"), s_se_px=1, t_min_area_px=30, prefilter=narrow
     )
     assert [c.blob.colour for c in kept] == ["red"]
     assert abs(kept[0].blob.area_px - ellipse.sum()) < 0.03 * ellipse.sum()
-    assert dropped == 1  # the tile
+    assert dropped == 1  # the tile, reported with its reason
+    assert [(r.blob.colour, r.reason) for r in rejected] == [("black", BlobRejection.WRONG_SIZE)]
+    assert rejected[0].blob.bbox_px == (0, 0, 120, 159)
+
+
+def _ring(x: float, y: float, size: CircleSize, fit: float = 1.0) -> Ring:
+    d = CFG.patterns.large_diameter_m if size is CircleSize.LARGE else CFG.patterns.small_diameter_m
+    blob = Blob(
+        "red", 100.0, (320.0 + 100 * y, 300.0 - 50 * x), (0, 0, 1, 1), (20.0, 6.0), 0.0, False
+    )
+    return Ring(blob, (x, y), d / 2, size, fit)
+
+
+@pytest.mark.parametrize(
+    ("layout", "reason", "kinds"),
+    [
+        ([(1.0, 0.0, "s"), (1.33, 0.0, "l")], GroupRejection.SPACING, []),
+        ([(1.0, 0.0, "s"), (1.25, 0.0, "s")], GroupRejection.SIZES, []),
+        (
+            [(1.25, 0.0, "s"), (1.5, 0.0, "l"), (1.5, 0.25, "s")],
+            GroupRejection.NOT_IN_LINE,
+            ["path"],
+        ),
+        ([(1.0, 0.0, "s"), (1.25, 0.0, "l"), (1.5, 0.0, "s")], GroupRejection.CONFLICT, ["home"]),
+        ([(1.0, 0.0, "s", 0.05), (1.25, 0.0, "l", 0.05)], GroupRejection.LOW_SCORE, []),
+    ],
+)
+def test_every_grouping_rejection_has_its_reason(layout, reason, kinds):
+    camera = CameraModel.from_config(CFG.camera)
+    sizes = {"s": CircleSize.SMALL, "l": CircleSize.LARGE}
+    rings = [_ring(x, y, sizes[s], *rest) for x, y, s, *rest in layout]
+    chosen, rejected = group_metric(rings, CFG.patterns, CFG.detector, camera)
+    assert sorted(g.kind.value for g in chosen) == sorted(kinds)
+    assert reason in {r.reason for r in rejected}

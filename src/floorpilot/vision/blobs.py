@@ -54,6 +54,7 @@ def moment_ellipse(m: dict[str, float]) -> tuple[tuple[float, float], tuple[floa
     return (cu, cv), (4 * math.sqrt(l1), 4 * math.sqrt(l2)), angle
 
 
+_MAX_REPORTED = 32  # rejected blobs reported per call, at most
 Prefilter = Callable[[NDArray[np.int32], NDArray[np.float64]], NDArray[np.bool_]]
 
 
@@ -138,7 +139,9 @@ def _near_misses(
     colour: str,
     offset: tuple[int, int],
     limit: int = 32,
+    reason: BlobRejection = BlobRejection.TOO_SMALL,
 ) -> list[RejectedBlob]:
+    """Rejected blobs measured from their component statistics only (no moments)."""
     out = []
     ou, ov = offset
     for i in idx[:limit]:
@@ -152,7 +155,7 @@ def _near_misses(
             0.0,
             False,
         )
-        out.append(RejectedBlob(blob, BlobRejection.TOO_SMALL))
+        out.append(RejectedBlob(blob, reason))
     return out
 
 
@@ -215,7 +218,8 @@ def find_colour_blobs(
     covers at least half of it — in a noisy frame a coloured ink's grainy pixels fall below the
     darkness threshold or out of its hue band, and patterns never overlap, so they are one ink.
     `rim`: cut each blob again at its own rim before measuring it (`RimCut`).
-    Returns (blobs, rejected, number of components dropped by the prefilter)."""
+    Returns (blobs, rejected, number of components dropped by the prefilter); the first
+    `_MAX_REPORTED` dropped ones are in `rejected` as `WRONG_SIZE`."""
     union = cv2.compare(labels, 0, cv2.CMP_GT)  # type: ignore[call-overload]
     k_se = 2 * s_se_px + 1
     if s_se_px > 0:
@@ -230,6 +234,8 @@ def find_colour_blobs(
         plausible[big] = prefilter(stats[big], centroids[big] + offset)
     dropped = 0
     kept: list[BlobCandidate] = []
+    rejected: list[RejectedBlob] = []
+    wrong = BlobRejection.WRONG_SIZE
 
     def emit(comp: Image, row: NDArray[np.int32], k: int) -> None:
         parts = None
@@ -244,7 +250,11 @@ def find_colour_blobs(
         bits = int(np.bitwise_or.reduce(labels[y : y + h, x : x + w][comp > 0], initial=0))
         colours = bits & ~extra_bits
         if not plausible[i] and colours & (colours - 1) == 0:
-            dropped += 1  # one colour and not a circle's width: no need to look further
+            # one colour and not a circle's width: no need to look further
+            if colours and dropped < _MAX_REPORTED:
+                k = colours.bit_length() - 1
+                rejected += _near_misses(stats, np.array([i]), names[k], offset_px, 1, wrong)
+            dropped += 1
             continue
         strong = bits & ~weak_bits & ~extra_bits
         if plausible[i] and bits & weak_bits and strong:
@@ -268,6 +278,17 @@ def find_colour_blobs(
             if prefilter is not None and len(parts):
                 at = np.array([x, y], np.float64) + offset
                 fits = prefilter(ss[parts], sc[parts] + at)
+                shifted = ss.copy()
+                shifted[:, 0] += x
+                shifted[:, 1] += y
+                rejected += _near_misses(
+                    shifted,
+                    parts[~fits],
+                    names[k],
+                    offset_px,
+                    max(0, _MAX_REPORTED - dropped),
+                    wrong,
+                )
                 dropped += int(len(parts) - np.count_nonzero(fits))
                 parts = parts[fits]
             for j in parts:
@@ -277,7 +298,7 @@ def find_colour_blobs(
                 row[0] += x
                 row[1] += y
                 emit(part, row, k)
-    return kept, [], dropped
+    return kept, rejected, dropped
 
 
 def split_merged(

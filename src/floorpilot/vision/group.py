@@ -144,7 +144,9 @@ def group_metric(
     for a, b in itertools.combinations(rings, 2):  # same sizes at pattern spacing
         if a.size is b.size and near(_dist(a, b)):
             reject((a, b), GroupRejection.SIZES)
-    return _select(cands, rejected)
+    for c in [c for c in cands if c[1] < detector.min_score]:
+        reject(c[2].rings, GroupRejection.LOW_SCORE)  # clutter that happens to line up
+    return _select([c for c in cands if c[1] >= detector.min_score], rejected)
 
 
 def _select(

@@ -62,6 +62,7 @@ class GroupRejection(StrEnum):
     SIZES = "sizes"  # sizes do not differ as large vs small (the paper's R test)
     NOT_IN_LINE = "not_in_line"  # three circles not on one line
     CONFLICT = "conflict"  # shares a circle with a better grouping
+    LOW_SCORE = "low_score"  # fits too loosely (below detector.min_score)
 
 
 @dataclass(frozen=True)
