@@ -15,7 +15,10 @@ Ground truth (from the renderer, in the robot frame):
   reference circle lies within max(0.1 m, 5 % of its range) of the detected `position_m`;
   detections and expected patterns are paired one to one, nearest first;
 * a detection that matches (kind, colour, tolerance) only a pattern that is partly in view
-  or too small to be expected is *neutral*: neither a true nor a false positive;
+  or too small to be expected is *neutral*: neither a true nor a false positive; so is a
+  path detection flagged `partial` (its line runs out of the image) whose two circles are
+  two circles of a home or destination of its colour — one frame cannot tell them apart,
+  and the flag says so;
 * every other detection is a false positive (a second detection of an already matched
   pattern included);
 * recall = correct / expected, precision = correct / (detections − neutral).
@@ -228,6 +231,20 @@ def circle_states(p: PatternTruth, result: Any, camera: Any) -> str:
     return ", ".join(out)
 
 
+def _honest_partial(d: Any, truths: list[PatternTruth]) -> bool:
+    """A path detection flagged `partial` whose two circles are two circles of a home or
+    destination of its colour: one frame cannot tell them apart, and the flag says so."""
+    if not getattr(d, "partial", False):
+        return False
+    for p in truths:
+        if p.route != d.colour or p.kind is PatternKind.PATH:
+            continue
+        tol = tolerance_m(math.hypot(*p.robot_xy_m))
+        if all(any(dist(c.ground_m, t.robot_xy_m) <= tol for t in p.circles) for c in d.circles):
+            return True
+    return False
+
+
 def evaluate(
     result: Any, expected: list[PatternTruth], other: list[PatternTruth], camera: Any
 ) -> FrameOutcome:
@@ -277,7 +294,7 @@ def evaluate(
             and p.route == d.colour
             and dist(d.position_m, p.robot_xy_m) <= tolerance_m(math.hypot(*p.robot_xy_m))
         ]
-        if any(p in other for p in same):
+        if any(p in other for p in same) or _honest_partial(d, everything):
             cell.neutral += 1
             continue
         cell.false_pos += 1
@@ -531,7 +548,9 @@ def markdown(
         "≥ `detector.t_min_area_px` px. *Correct*: kind and colour right and within "
         "max(0.1 m, 5 % of range) of the true reference circle, paired one to one. "
         "Detections that match only a partly visible or too-small real pattern are *neutral* "
-        "(neither true nor false positives); duplicates are false positives. Recall = correct "
+        "(neither true nor false positives), and so are path detections flagged `partial` "
+        "(the line runs out of the image) that are two circles of a home or destination of "
+        "their colour; duplicates are false positives. Recall = correct "
         "/ expected; precision = correct / (detections − neutral). Errors are medians over "
         "correct detections: D_L in % of range, A_L and θ_R (path patterns) in degrees; "
         "dir ok = correct path detections with the right travel direction; turn = signed "

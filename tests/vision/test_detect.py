@@ -94,6 +94,7 @@ def test_json_schema():
         "theta_R_deg",
         "turn_deg",
         "score",
+        "partial",
         "circles",
     }
     assert set(p["circles"][0]) == {"size", "centroid_px", "bbox_px", "axes_px", "ground_m"}

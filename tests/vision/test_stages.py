@@ -316,3 +316,15 @@ def test_every_grouping_rejection_has_its_reason(layout, reason, kinds):
     chosen, rejected = group_metric(rings, CFG.patterns, CFG.detector, camera)
     assert sorted(g.kind.value for g in chosen) == sorted(kinds)
     assert reason in {r.reason for r in rejected}
+
+
+def test_a_pair_whose_line_leaves_the_image_is_flagged_partial():
+    camera = CameraModel.from_config(CFG.camera)
+    small, large = CircleSize.SMALL, CircleSize.LARGE
+    whole = [_ring(1.5, 0.0, small), _ring(1.75, 0.0, large)]
+    cut = [_ring(0.6, 0.0, small), _ring(0.85, 0.0, large)]  # one spacing nearer: off the image
+    (a,), _ = group_metric(whole, CFG.patterns, CFG.detector, camera)
+    (b,), _ = group_metric(cut, CFG.patterns, CFG.detector, camera)
+    assert not a.partial
+    assert b.partial
+    assert b.score == pytest.approx(0.8 * a.score, rel=0.02)

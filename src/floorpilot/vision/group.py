@@ -53,6 +53,7 @@ class Grouping:
     rings: tuple[Ring, ...]
     direction: Travel | None
     score: float
+    partial: bool = False  # a pair whose line runs out of the image (see DetectedPattern)
 
 
 _TRIPLE_BONUS = 1.5
@@ -135,12 +136,14 @@ def group_metric(
             continue
         sizes = _size_score(s_ring, patterns) * _size_score(l_ring, patterns)
         score = (_spacing_score(d, sp, tol) * s_ring.fit * l_ring.fit * sizes) ** 0.5
-        if not (_third_in_view(s_ring, l_ring, camera) and _third_in_view(l_ring, s_ring, camera)):
+        partial = not (
+            _third_in_view(s_ring, l_ring, camera) and _third_in_view(l_ring, s_ring, camera)
+        )
+        if partial:
             score *= 0.8  # could be a home or destination whose third circle is out of view
         direction = Travel.OUTBOUND if _range(s_ring) < _range(l_ring) else Travel.INBOUND
-        cands.append(
-            (2, score, Grouping(PatternKind.PATH, colour, (s_ring, l_ring), direction, score))
-        )
+        path = Grouping(PatternKind.PATH, colour, (s_ring, l_ring), direction, score, partial)
+        cands.append((2, score, path))
     for a, b in itertools.combinations(rings, 2):  # same sizes at pattern spacing
         if a.size is b.size and near(_dist(a, b)):
             reject((a, b), GroupRejection.SIZES)

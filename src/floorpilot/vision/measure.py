@@ -60,4 +60,5 @@ def measure_grouping(g: Grouping) -> DetectedPattern:
         theta_r_rad=theta_r,
         turn_rad=turn,
         score=g.score,
+        partial=g.partial,
     )

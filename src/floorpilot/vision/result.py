@@ -124,6 +124,9 @@ class DetectedPattern:
     theta_r_rad: float | None  # eq. (5), path patterns only
     turn_rad: float | None  # signed turn to the travel arrow, path patterns only
     score: float
+    # a path pattern whose line runs out of the image on one side: it may be two circles
+    # of a home or destination whose third is out of view
+    partial: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         def deg(a: float | None) -> float | None:
@@ -139,6 +142,7 @@ class DetectedPattern:
             "theta_R_deg": deg(self.theta_r_rad),
             "turn_deg": deg(self.turn_rad),
             "score": round(self.score, 3),
+            "partial": self.partial,
             "circles": [c.to_dict() for c in self.circles],
         }
 
