@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from floorpilot.config import CameraConfig, Config
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.patterns.layout import CircleSize
+from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import (
     BlobCandidate,
     Prefilter,
@@ -62,6 +62,7 @@ from floorpilot.vision.segment import (
     thresholds_from,
     to_hsv,
 )
+from floorpilot.vision.verify import complete_triples
 
 __all__ = ["detect"]
 
@@ -479,6 +480,8 @@ def _detect_floorpilot(
             else:
                 rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
         g, rg = group_metric(rings, config.patterns, config.detector, camera)
+        if any(x.kind is PatternKind.PATH and not x.partial for x in g):
+            g = complete_triples(g, frame, _coarse_thresholds(thr, config), config.patterns, camera)
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)

@@ -1,0 +1,130 @@
+"""Step 3 (iv) checked against the image: is a path pair the visible two thirds of a home or
+destination whose third circle segmentation missed?
+
+Far away, a home's or destination's end circle is a sliver a few pixels high; it can fall
+under the minimum size T or below the saturation threshold while its two neighbours are
+found, and the pair then reads as a path pattern. Where the line of such a pair continues
+inside the image, the third circle's place is known exactly: one spacing beyond the large
+circle (home: small, large, small) or beyond the small one (destination: large, small,
+large). `complete_triples` looks there, in the colour's own lenient mask, for ink filling
+the projected circle and not its surroundings, and turns the pair into the whole pattern.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import PatternsConfig
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import CircleSize, PatternKind
+from floorpilot.vision.blobs import moment_ellipse
+from floorpilot.vision.group import Grouping, Ring
+from floorpilot.vision.result import Blob
+from floorpilot.vision.segment import Thresholds, label_image, to_hsv
+
+__all__ = ["complete_triples", "third_circle"]
+
+Image = NDArray[Any]
+_RIM_POINTS = 24
+_FILLED = 0.35  # least share of the projected circle that must be ink
+_CLEAR = 0.12  # most share of its surroundings that may be ink
+_RING = 1.6  # the surroundings: out to this many radii
+_SCORE = 0.9  # a completed pattern's score, relative to its pair's
+
+
+def third_circle(
+    frame: Image,
+    thr: Thresholds,
+    colour: str,
+    centre_m: tuple[float, float],
+    radius_m: float,
+    size: CircleSize,
+    camera: CameraModel,
+) -> Ring | None:
+    """The circle of `colour` expected at `centre_m` (robot frame) if the frame shows one."""
+    t = np.linspace(0.0, math.tau, _RIM_POINTS, endpoint=False)
+    rim_m = np.column_stack(
+        [centre_m[0] + radius_m * np.cos(t), centre_m[1] + radius_m * np.sin(t)]
+    )
+    px = camera.ground_to_pixel(rim_m)
+    if not np.all(px.valid):
+        return None  # not wholly in view: nothing to check
+    uv = px.uv_px
+    h, w = frame.shape[:2]
+    u0, v0 = np.floor(uv.min(axis=0)).astype(int)
+    u1, v1 = np.ceil(uv.max(axis=0)).astype(int)
+    pad_u, pad_v = max(3, (u1 - u0) // 3), max(3, v1 - v0)
+    wu0, wv0 = max(0, u0 - pad_u), max(0, v0 - pad_v)
+    wu1, wv1 = min(w - 1, u1 + pad_u), min(h - 1, v1 + pad_v)
+    crop = np.ascontiguousarray(frame[wv0 : wv1 + 1, wu0 : wu1 + 1])
+    ink = (label_image(to_hsv(crop), thr) & thr.bit(colour)) > 0
+    disc = np.zeros(ink.shape, np.uint8)
+    rim = uv - (wu0, wv0)
+    cv2.fillPoly(disc, [np.round(rim).astype(np.int32)], 1)
+    ring = np.zeros_like(disc)  # out to 1.6 radii: clear of the pattern's other circles
+    middle = rim.mean(axis=0)
+    cv2.fillPoly(ring, [np.round(middle + _RING * (rim - middle)).astype(np.int32)], 1)
+    near = cv2.dilate(disc, np.ones((3, 3), np.uint8)) > 0
+    inside, around = disc > 0, (ring > 0) & ~near
+    filled = np.count_nonzero(ink & inside)
+    if (
+        filled < 4
+        or filled < _FILLED * np.count_nonzero(inside)
+        or np.count_nonzero(ink & around) > _CLEAR * max(1, np.count_nonzero(around))
+    ):
+        return None
+    part = (ink & near).astype(np.uint8)
+    m = cv2.moments(part, binaryImage=True)
+    (cu, cv), axes, angle = moment_ellipse(m)
+    ys, xs = np.nonzero(part)
+    centroid = (cu + wu0, cv + wv0)
+    ground = camera.pixel_to_ground([centroid])
+    if not ground.valid[0]:
+        return None
+    bbox = (int(xs.min()) + wu0, int(ys.min()) + wv0, int(xs.max()) + wu0, int(ys.max()) + wv0)
+    blob = Blob(colour, float(m["m00"]), centroid, bbox, axes, angle, False)
+    gx, gy = (float(v) for v in ground.xy_m[0])
+    return Ring(blob, (gx, gy), radius_m, size, filled / max(1, np.count_nonzero(inside)))
+
+
+def complete_triples(
+    groupings: list[Grouping],
+    frame: Image,
+    thr: Thresholds,
+    patterns: PatternsConfig,
+    camera: CameraModel,
+) -> list[Grouping]:
+    """Each whole (not `partial`) path pair whose third circle of a home or destination shows
+    in the frame, as that home or destination; every other grouping as it is."""
+    out = []
+    r_small, r_large = patterns.small_diameter_m / 2, patterns.large_diameter_m / 2
+    for g in groupings:
+        if g.kind is not PatternKind.PATH or g.partial:
+            out.append(g)
+            continue
+        small, large = g.rings
+        sx, sy = small.ground_m
+        lx, ly = large.ground_m
+        for kind, centre, radius, size in (
+            (PatternKind.HOME, (2 * lx - sx, 2 * ly - sy), r_small, CircleSize.SMALL),
+            (PatternKind.DESTINATION, (2 * sx - lx, 2 * sy - ly), r_large, CircleSize.LARGE),
+        ):
+            third = third_circle(frame, thr, g.colour, centre, radius, size, camera)
+            if third is None:
+                continue
+            middle, end = (large, small) if kind is PatternKind.HOME else (small, large)
+            tail, head = sorted((end, third), key=lambda r: math.hypot(*r.ground_m))
+            score = float(g.score * _SCORE * min(1.0, third.fit))
+            out.append(
+                replace(g, kind=kind, rings=(tail, middle, head), direction=None, score=score)
+            )
+            break
+        else:
+            out.append(g)
+    return out
