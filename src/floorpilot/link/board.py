@@ -316,10 +316,12 @@ class BoardRuntime:
 
     def _hold(self, now_s: float) -> None:
         self._step_driver(now_s)
+        # the driver first carries out the part done so far, so that a snapshot (read from
+        # another thread) never shows HOLD with the robot still before that part
+        self.driver.hold(now_s)
         self._holding = True
         self._hold_started = now_s
         self._counts["holds"] += 1
-        self.driver.hold(now_s)
         if self._current is not None:
             self._current.hold_since_s = now_s
 

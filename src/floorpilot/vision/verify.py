@@ -72,11 +72,13 @@ def third_circle(
     cv2.fillPoly(ring, [np.round(middle + _RING * (rim - middle)).astype(np.int32)], 1)
     near = cv2.dilate(disc, np.ones((3, 3), np.uint8)) > 0
     inside, around = disc > 0, (ring > 0) & ~near
-    filled = np.count_nonzero(ink & inside)
+    filled = int(np.count_nonzero(ink & inside))
+    area = max(1, int(np.count_nonzero(inside)))
+    surround = max(1, int(np.count_nonzero(around)))
     if (
         filled < 4
-        or filled < _FILLED * np.count_nonzero(inside)
-        or np.count_nonzero(ink & around) > _CLEAR * max(1, np.count_nonzero(around))
+        or filled < _FILLED * area
+        or int(np.count_nonzero(ink & around)) > _CLEAR * surround
     ):
         return None
     part = (ink & near).astype(np.uint8)
@@ -90,7 +92,7 @@ def third_circle(
     bbox = (int(xs.min()) + wu0, int(ys.min()) + wv0, int(xs.max()) + wu0, int(ys.max()) + wv0)
     blob = Blob(colour, float(m["m00"]), centroid, bbox, axes, angle, False)
     gx, gy = (float(v) for v in ground.xy_m[0])
-    return Ring(blob, (gx, gy), radius_m, size, filled / max(1, np.count_nonzero(inside)))
+    return Ring(blob, (gx, gy), radius_m, size, filled / area)
 
 
 def complete_triples(
