@@ -236,6 +236,8 @@ def find_colour_blobs(
     kept: list[BlobCandidate] = []
     rejected: list[RejectedBlob] = []
     wrong = BlobRejection.WRONG_SIZE
+    # parts of components of several colours: (mask, stats row, colour, centroid in region)
+    pending: list[tuple[Image, NDArray[np.int32], int, NDArray[np.float64]]] = []
 
     def emit(comp: Image, row: NDArray[np.int32], k: int) -> None:
         parts = None
@@ -274,30 +276,26 @@ def find_colour_blobs(
             if s_se_px > 0:
                 sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((k_se, k_se), np.uint8))
             sn, sl, ss, sc = _components(sub)
-            parts = np.flatnonzero(ss[1:sn, 4] >= t_min_area_px) + 1
-            if prefilter is not None and len(parts):
-                at = np.array([x, y], np.float64) + offset
-                fits = prefilter(ss[parts], sc[parts] + at)
-                shifted = ss.copy()
-                shifted[:, 0] += x
-                shifted[:, 1] += y
-                rejected += _near_misses(
-                    shifted,
-                    parts[~fits],
-                    names[k],
-                    offset_px,
-                    max(0, _MAX_REPORTED - dropped),
-                    wrong,
-                )
-                dropped += int(len(parts) - np.count_nonzero(fits))
-                parts = parts[fits]
-            for j in parts:
+            for j in np.flatnonzero(ss[1:sn, 4] >= t_min_area_px) + 1:
                 sx, sy, sw, sh = (int(v) for v in ss[j, :4])
                 part = np.ascontiguousarray((sl[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
                 row = ss[j].copy()
                 row[0] += x
                 row[1] += y
-                emit(part, row, k)
+                pending.append((part, row, k, sc[j] + (x, y)))
+    if pending and prefilter is not None:  # every split part judged at once on its width
+        rows = np.array([p[1] for p in pending])
+        fits = prefilter(rows, np.array([p[3] for p in pending]) + offset)
+        for (_, row, k, _), ok in zip(pending, fits, strict=True):
+            if not ok:
+                if dropped < _MAX_REPORTED:
+                    rejected += _near_misses(
+                        row[None, :], np.array([0]), names[k], offset_px, 1, wrong
+                    )
+                dropped += 1
+        pending = [p for p, ok in zip(pending, fits, strict=True) if ok]
+    for part, row, k, _ in pending:
+        emit(part, row, k)
     return kept, rejected, dropped
 
 
