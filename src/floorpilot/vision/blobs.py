@@ -93,16 +93,25 @@ class RimCut:
         if cut <= self.current[k] + 5:  # the frame's threshold is already about there
             return None
         above = cv2.compare(strength, cut, cv2.CMP_GE)  # type: ignore[call-overload]
-        n, labels, stats, _ = _components(cv2.bitwise_and(above, comp * 255))
-        out = []
-        for j in np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1:
-            sx, sy, sw, sh = (int(v) for v in stats[j, :4])
-            part = np.ascontiguousarray((labels[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
-            row = stats[j].copy()
-            row[0] += x
-            row[1] += y
-            out.append((part, row))
-        return out or None
+        pieces = _pieces(cv2.bitwise_and(above, comp * 255), x, y, t_min_area_px)
+        return [(part, row) for part, row, _ in pieces] or None
+
+
+def _pieces(
+    mask: Image, x: int, y: int, t_min_area_px: int
+) -> list[tuple[Image, NDArray[np.int32], NDArray[np.float64]]]:
+    """The components of `mask` (a crop at x, y of its region) of at least T pixels: each
+    one's 0/1 crop, its stats row and centroid in region pixels."""
+    n, labels, stats, centroids = _components(mask)
+    out = []
+    for j in np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1:
+        sx, sy, sw, sh = (int(v) for v in stats[j, :4])
+        part = np.ascontiguousarray((labels[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
+        row = stats[j].copy()
+        row[0] += x
+        row[1] += y
+        out.append((part, row, centroids[j] + (x, y)))
+    return out
 
 
 def _components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.float64]]:
@@ -275,14 +284,8 @@ def find_colour_blobs(
             sub = ((labels[y : y + h, x : x + w] & (1 << k)) > 0).astype(np.uint8) & comp
             if s_se_px > 0:
                 sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((k_se, k_se), np.uint8))
-            sn, sl, ss, sc = _components(sub)
-            for j in np.flatnonzero(ss[1:sn, 4] >= t_min_area_px) + 1:
-                sx, sy, sw, sh = (int(v) for v in ss[j, :4])
-                part = np.ascontiguousarray((sl[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
-                row = ss[j].copy()
-                row[0] += x
-                row[1] += y
-                pending.append((part, row, k, sc[j] + (x, y)))
+            for part, row, centroid in _pieces(sub, x, y, t_min_area_px):
+                pending.append((part, row, k, centroid))
     if pending and prefilter is not None:  # every split part judged at once on its width
         rows = np.array([p[1] for p in pending])
         fits = prefilter(rows, np.array([p[3] for p in pending]) + offset)
