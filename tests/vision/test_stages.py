@@ -14,6 +14,7 @@ from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import RimCut, find_blobs, find_colour_blobs, reclose
+from floorpilot.vision.circles import deviation_allowed_px
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
     eq17_residual,
@@ -22,7 +23,6 @@ from floorpilot.vision.ellipses import (
     fit_floor_circle,
 )
 from floorpilot.vision.group import Ring, group_metric
-from floorpilot.vision.pipeline import _deviation_allowed_px
 from floorpilot.vision.result import Blob, BlobRejection, GroupRejection
 from floorpilot.vision.segment import (
     _floor_level,
@@ -69,7 +69,7 @@ def test_known_ellipse_measured_back(cx, cy, a, ratio, angle_deg):
     if ratio < 0.75:  # rounder rasters have no well-defined axis
         diff = (math.degrees(blob.angle_rad) - angle_deg + 90) % 180 - 90
         assert abs(diff) < 2.0
-    assert ellipse_deviation_px(kept[0]) <= _deviation_allowed_px(blob.axes_px[1])  # shape test
+    assert ellipse_deviation_px(kept[0]) <= deviation_allowed_px(blob.axes_px[1])  # shape test
     assert eq17_residual(kept[0]) < 0.1
 
 
@@ -77,11 +77,11 @@ def test_shape_tests_reject_a_rectangle_and_a_strip():
     mask = np.zeros((120, 200), np.uint8)
     cv2.rectangle(mask, (40, 30), (120, 80), 255, -1)
     rect = find_blobs(mask, "red", t_min_area_px=10)[0][0]
-    assert ellipse_deviation_px(rect) > 2 * _deviation_allowed_px(rect.blob.axes_px[1])
+    assert ellipse_deviation_px(rect) > 2 * deviation_allowed_px(rect.blob.axes_px[1])
     strip = np.zeros((120, 200), np.uint8)
     cv2.line(strip, (10, 20), (190, 100), 255, 5)
     blob = find_blobs(strip, "red", t_min_area_px=10)[0][0]
-    assert ellipse_deviation_px(blob) > 2 * _deviation_allowed_px(blob.blob.axes_px[1])
+    assert ellipse_deviation_px(blob) > 2 * deviation_allowed_px(blob.blob.axes_px[1])
 
 
 def test_too_small_blobs_are_reported():
@@ -211,7 +211,7 @@ def test_reclose_mends_a_grainy_ellipse():
     cand = max(kept, key=lambda c: c.blob.area_px)
     mended = reclose(cand, (200, 160))
     assert mended is not None
-    allowed = _deviation_allowed_px(mended.blob.axes_px[1])
+    allowed = deviation_allowed_px(mended.blob.axes_px[1])
     assert ellipse_deviation_px(cand) > ellipse_deviation_px(mended)
     assert ellipse_deviation_px(mended) < allowed
     major, minor = mended.blob.axes_px

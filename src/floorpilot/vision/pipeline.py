@@ -23,28 +23,23 @@ from numpy.typing import NDArray
 
 from floorpilot.config import CameraConfig, Config
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.patterns.layout import CircleSize, PatternKind
+from floorpilot.patterns.layout import PatternKind
 from floorpilot.vision.blobs import (
     BlobCandidate,
     Prefilter,
     RimCut,
     find_blobs,
     find_colour_blobs,
-    reclose,
     split_merged,
 )
 from floorpilot.vision.check import check_frame
+from floorpilot.vision.circles import expected_width_px, reclosed, rings_of
 from floorpilot.vision.ellipses import (
-    ellipse_deviation_px,
-    ellipse_points_px,
     eq17_residual,
-    fit_circles,
-    fit_floor_circle,
 )
 from floorpilot.vision.group import Grouping, Ring, group_metric, group_paper
 from floorpilot.vision.measure import measure_grouping
 from floorpilot.vision.result import (
-    Blob,
     BlobRejection,
     FrameIssue,
     FrameResult,
@@ -173,38 +168,6 @@ def _coarse_thresholds(thr: Thresholds, config: Config) -> Thresholds:
     return thresholds_from(colours, s_min, gates)
 
 
-_WIDTH_GRID_PX = 8  # spacing of the cached pixels-per-metre map
-
-
-@functools.lru_cache(maxsize=16)
-def _width_map(camera: CameraModel) -> NDArray[np.float64]:
-    """Pixels per metre of floor seen side-on, on a grid every `_WIDTH_GRID_PX` pixels
-    (one back-projection per camera instead of one per call; NaN above the horizon)."""
-    us = np.arange(0, camera.width_px + _WIDTH_GRID_PX, _WIDTH_GRID_PX, dtype=np.float64)
-    vs = np.arange(0, camera.height_px + _WIDTH_GRID_PX, _WIDTH_GRID_PX, dtype=np.float64)
-    uu, vv = np.meshgrid(us, vs)
-    ground = camera.pixel_to_ground(np.column_stack([uu.ravel(), vv.ravel()])).xy_m
-    rng = np.sqrt(ground[:, 0] ** 2 + ground[:, 1] ** 2 + camera.height_m**2)
-    table = np.asarray(camera.fx_px / rng, dtype=np.float64).reshape(uu.shape)
-    table.setflags(write=False)
-    return table
-
-
-def _expected_width_px(uv: NDArray[np.float64], camera: CameraModel) -> NDArray[np.float64]:
-    """Pixels per metre of floor seen side-on at each pixel (NaN above the horizon),
-    interpolated bilinearly in the camera's cached map."""
-    table = _width_map(camera)
-    rows, cols = table.shape
-    pts = np.asarray(uv, np.float64).reshape(-1, 2) / _WIDTH_GRID_PX
-    gu = np.clip(pts[:, 0], 0.0, cols - 1.000001)
-    gv = np.clip(pts[:, 1], 0.0, rows - 1.000001)
-    iu, iv = gu.astype(np.intp), gv.astype(np.intp)
-    fu, fv = gu - iu, gv - iv
-    top = table[iv, iu] * (1 - fu) + table[iv, iu + 1] * fu
-    bottom = table[iv + 1, iu] * (1 - fu) + table[iv + 1, iu + 1] * fu
-    return np.asarray(top * (1 - fv) + bottom * fv, dtype=np.float64)
-
-
 def _coarse_boxes(
     frame: Image, config: Config, camera: CameraModel
 ) -> tuple[dict[str, list[Box]], Thresholds]:
@@ -233,7 +196,7 @@ def _coarse_boxes(
         keep = np.flatnonzero(stats[1:n, 4] >= min_area) + 1
         if len(keep) == 0:
             continue
-        per_m = _expected_width_px(np.asarray(2 * centroids[keep] + 0.5, np.float64), camera)
+        per_m = expected_width_px(np.asarray(2 * centroids[keep] + 0.5, np.float64), camera)
         width = 2.0 * stats[keep, 2]
         ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
             width <= 1.9 * p.large_diameter_m * per_m + 6
@@ -279,7 +242,7 @@ def _size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
     p = config.patterns
 
     def ok(stats: NDArray[np.int32], centroids: NDArray[np.float64]) -> NDArray[np.bool_]:
-        per_m = _expected_width_px(centroids, camera)
+        per_m = expected_width_px(centroids, camera)
         width = stats[:, 2].astype(np.float64)
         return np.asarray(
             (width >= 0.4 * p.small_diameter_m * per_m - 2)
@@ -322,7 +285,7 @@ def _refine(
                 current,
                 det.rim_level,
             )
-        if wanted != (1 << len(thr.names)) - 1 | thr.extra_bits:
+        if wanted != ((1 << len(thr.names)) - 1) | thr.extra_bits:  # some colours not wanted
             labels = cv2.bitwise_and(labels, wanted)  # type: ignore[call-overload]
         kept, rej, _ = find_colour_blobs(
             labels,
@@ -340,95 +303,6 @@ def _refine(
             found.setdefault(c.blob.colour, []).append(c)
         rejected.extend(rej)
     return found, rejected
-
-
-def _deviation_allowed_px(minor_px: float) -> float:
-    """Largest outline deviation from the moment ellipse for a blob of this minor axis: thin
-    far ellipses are jagged by their pixels; a rectangle or strip deviates by 3 px or more."""
-    return 1.2 + 4.0 / max(minor_px, 1.0)
-
-
-def _size_class(radius_m: float, config: Config) -> CircleSize | None:
-    p = config.patterns
-    r_small, r_large = p.small_diameter_m / 2, p.large_diameter_m / 2
-    split = math.sqrt(r_small * r_large)
-    if 0.6 * r_small <= radius_m < split:
-        return CircleSize.SMALL
-    if split <= radius_m <= 1.5 * r_large:
-        return CircleSize.LARGE
-    return None
-
-
-def _rings(
-    cands: list[BlobCandidate], camera: CameraModel, config: Config, *, noisy: bool = False
-) -> list[Ring | BlobRejection]:
-    """Shape test, perspective-correct floor circle and size class of every blob, batched:
-    one back-projection and one vectorised circle fit for all whole blobs."""
-    out: list[Ring | BlobRejection] = [BlobRejection.NOT_ELLIPSE] * len(cands)
-    p = config.patterns
-    whole = [i for i, c in enumerate(cands) if not c.blob.touches_edge]
-    if whole:
-        centroids = np.array([cands[i].blob.centroid_px for i in whole])
-        per_m = _expected_width_px(centroids, camera)
-        majors = np.array([cands[i].blob.axes_px[0] for i in whole])
-        plausible = (majors >= 0.45 * p.small_diameter_m * per_m) & (
-            majors <= 1.8 * p.large_diameter_m * per_m
-        )
-        shaped, overlaps = [], []
-        for i, ok in zip(whole, plausible, strict=True):
-            if not ok:
-                out[i] = BlobRejection.WRONG_SIZE
-                continue
-            c = cands[i]
-            # a dark frame's high gain roughens outlines: allow half as much again
-            allowed = _deviation_allowed_px(c.blob.axes_px[1]) * (1.5 if noisy else 1.0)
-            deviation = ellipse_deviation_px(c)
-            if deviation > allowed:
-                out[i] = BlobRejection.NOT_ELLIPSE
-                continue
-            shaped.append(i)
-            overlaps.append(math.exp(-((deviation / allowed) ** 2) / 2))
-        if shaped:
-            rims = np.stack([ellipse_points_px(cands[i].blob) for i in shaped])
-            ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
-            centres, radii, residuals = fit_circles(ground)
-            for k, i in enumerate(shaped):
-                centre = (float(centres[k, 0]), float(centres[k, 1]))
-                out[i] = _ring_from_fit(
-                    cands[i].blob, centre, float(radii[k]), float(residuals[k]), overlaps[k], config
-                )
-    for i, c in enumerate(cands):
-        if c.blob.touches_edge:
-            circle = fit_floor_circle(c, camera)
-            if circle is None or circle.arc_fraction < 0.35:
-                out[i] = BlobRejection.CUT_BY_EDGE
-            else:
-                out[i] = _ring_from_fit(
-                    c.blob, circle.centre_m, circle.radius_m, circle.residual_m, 1.0, config
-                )
-    return out
-
-
-def _ring_from_fit(
-    blob: Blob,
-    centre: tuple[float, float],
-    radius: float,
-    residual: float,
-    shape_fit: float,
-    config: Config,
-) -> Ring | BlobRejection:
-    if not (math.isfinite(radius) and math.isfinite(centre[0]) and math.isfinite(centre[1])):
-        return BlobRejection.OFF_FLOOR
-    rel = residual / max(radius, 1e-9)
-    # a thin far blob's axes are off by a fraction of a pixel: its floor fit is rougher
-    allowed = 0.15 + 1.0 / max(blob.axes_px[1], 1.0)
-    if rel > allowed:
-        return BlobRejection.NOT_ELLIPSE
-    size = _size_class(radius, config)
-    if size is None:
-        return BlobRejection.WRONG_SIZE
-    fit = max(0.0, min(1.0, shape_fit)) * math.exp(-((rel / allowed) ** 2))
-    return Ring(blob, centre, radius, size, fit)
 
 
 def _detect_floorpilot(
@@ -453,11 +327,11 @@ def _detect_floorpilot(
     for cands in candidates.values():
         unique = _dedupe(cands)
         rings = []
-        rings_of = _rings(unique, camera, config, noisy=thr.noisy)
+        tested = rings_of(unique, camera, config, noisy=thr.noisy)
         if thr.noisy:
-            rings_of = _reclosed(unique, rings_of, camera, config, (w, h))
+            tested = reclosed(unique, tested, camera, config, (w, h))
         merged: list[BlobCandidate] = []
-        for c, ring in zip(unique, rings_of, strict=True):
+        for c, ring in zip(unique, tested, strict=True):
             if isinstance(ring, Ring):
                 rings.append(ring)
             elif ring is BlobRejection.NOT_ELLIPSE and c.blob.area_px >= 2 * t_min:
@@ -473,7 +347,7 @@ def _detect_floorpilot(
             # circles in line that blur or the closing joined: split and retry
             by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
             parts = split_merged(c, frame, by_value, (w, h), t_min_area_px=t_min)
-            part_rings = _rings(parts, camera, config, noisy=thr.noisy) if parts else []
+            part_rings = rings_of(parts, camera, config, noisy=thr.noisy) if parts else []
             found = [r for r in part_rings if isinstance(r, Ring)]
             if len(found) >= 2:
                 rings.extend(found)
@@ -487,26 +361,6 @@ def _detect_floorpilot(
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
 
 
-def _reclosed(
-    cands: list[BlobCandidate],
-    rings: list[Ring | BlobRejection],
-    camera: CameraModel,
-    config: Config,
-    size: tuple[int, int],
-) -> list[Ring | BlobRejection]:
-    """A noisy frame's non-elliptical blobs tested again after a closing sized to each."""
-    out = list(rings)
-    for i, (c, ring) in enumerate(zip(cands, rings, strict=True)):
-        if ring is not BlobRejection.NOT_ELLIPSE or c.blob.touches_edge:
-            continue
-        closed = reclose(c, size)
-        if closed is not None:
-            again = _rings([closed], camera, config, noisy=True)[0]
-            if isinstance(again, Ring):
-                out[i] = again
-    return out
-
-
 def _in_line_candidates(
     merged: list[BlobCandidate], camera: CameraModel, config: Config
 ) -> list[BlobCandidate]:
@@ -517,7 +371,7 @@ def _in_line_candidates(
         return []
     p = config.patterns
     centroids = np.array([c.blob.centroid_px for c in merged])
-    per_m = _expected_width_px(centroids, camera)
+    per_m = expected_width_px(centroids, camera)
     out = []
     for c, k in zip(merged, per_m, strict=True):
         u0, v0, u1, v1 = c.blob.bbox_px

@@ -1,0 +1,180 @@
+"""Step 2 (ix) for floorpilot mode, batched: which blobs are images of floor circles, where
+their centres are on the floor, and which size they are.
+
+The shape test is the outline's deviation from the blob's moment ellipse, with an allowance
+for thin far blobs and for grainy frames; whole blobs are back-projected and fitted with
+floor circles in one vectorised pass, circles cut by the image edge from their inner
+contour. `expected_width_px` (pixels per metre of floor at a pixel, from a cached map per
+camera) lets every stage judge whether a blob is as wide as a circle could be where it is.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import Config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import CircleSize
+from floorpilot.vision.blobs import BlobCandidate, reclose
+from floorpilot.vision.ellipses import (
+    ellipse_deviation_px,
+    ellipse_points_px,
+    fit_circles,
+    fit_floor_circle,
+)
+from floorpilot.vision.group import Ring
+from floorpilot.vision.result import Blob, BlobRejection
+
+__all__ = [
+    "deviation_allowed_px",
+    "expected_width_px",
+    "reclosed",
+    "ring_from_fit",
+    "rings_of",
+    "size_class",
+    "width_map",
+]
+
+_WIDTH_GRID_PX = 8  # spacing of the cached pixels-per-metre map
+
+
+@functools.lru_cache(maxsize=16)
+def width_map(camera: CameraModel) -> NDArray[np.float64]:
+    """Pixels per metre of floor seen side-on, on a grid every `_WIDTH_GRID_PX` pixels
+    (one back-projection per camera instead of one per call; NaN above the horizon)."""
+    us = np.arange(0, camera.width_px + _WIDTH_GRID_PX, _WIDTH_GRID_PX, dtype=np.float64)
+    vs = np.arange(0, camera.height_px + _WIDTH_GRID_PX, _WIDTH_GRID_PX, dtype=np.float64)
+    uu, vv = np.meshgrid(us, vs)
+    ground = camera.pixel_to_ground(np.column_stack([uu.ravel(), vv.ravel()])).xy_m
+    rng = np.sqrt(ground[:, 0] ** 2 + ground[:, 1] ** 2 + camera.height_m**2)
+    table = np.asarray(camera.fx_px / rng, dtype=np.float64).reshape(uu.shape)
+    table.setflags(write=False)
+    return table
+
+
+def expected_width_px(uv: NDArray[np.float64], camera: CameraModel) -> NDArray[np.float64]:
+    """Pixels per metre of floor seen side-on at each pixel (NaN above the horizon),
+    interpolated bilinearly in the camera's cached map."""
+    table = width_map(camera)
+    rows, cols = table.shape
+    pts = np.asarray(uv, np.float64).reshape(-1, 2) / _WIDTH_GRID_PX
+    gu = np.clip(pts[:, 0], 0.0, cols - 1.000001)
+    gv = np.clip(pts[:, 1], 0.0, rows - 1.000001)
+    iu, iv = gu.astype(np.intp), gv.astype(np.intp)
+    fu, fv = gu - iu, gv - iv
+    top = table[iv, iu] * (1 - fu) + table[iv, iu + 1] * fu
+    bottom = table[iv + 1, iu] * (1 - fu) + table[iv + 1, iu + 1] * fu
+    return np.asarray(top * (1 - fv) + bottom * fv, dtype=np.float64)
+
+
+def deviation_allowed_px(minor_px: float) -> float:
+    """Largest outline deviation from the moment ellipse for a blob of this minor axis: thin
+    far ellipses are jagged by their pixels; a rectangle or strip deviates by 3 px or more."""
+    return 1.2 + 4.0 / max(minor_px, 1.0)
+
+
+def size_class(radius_m: float, config: Config) -> CircleSize | None:
+    p = config.patterns
+    r_small, r_large = p.small_diameter_m / 2, p.large_diameter_m / 2
+    split = math.sqrt(r_small * r_large)
+    if 0.6 * r_small <= radius_m < split:
+        return CircleSize.SMALL
+    if split <= radius_m <= 1.5 * r_large:
+        return CircleSize.LARGE
+    return None
+
+
+def rings_of(
+    cands: list[BlobCandidate], camera: CameraModel, config: Config, *, noisy: bool = False
+) -> list[Ring | BlobRejection]:
+    """Shape test, perspective-correct floor circle and size class of every blob, batched:
+    one back-projection and one vectorised circle fit for all whole blobs."""
+    out: list[Ring | BlobRejection] = [BlobRejection.NOT_ELLIPSE] * len(cands)
+    p = config.patterns
+    whole = [i for i, c in enumerate(cands) if not c.blob.touches_edge]
+    if whole:
+        centroids = np.array([cands[i].blob.centroid_px for i in whole])
+        per_m = expected_width_px(centroids, camera)
+        majors = np.array([cands[i].blob.axes_px[0] for i in whole])
+        plausible = (majors >= 0.45 * p.small_diameter_m * per_m) & (
+            majors <= 1.8 * p.large_diameter_m * per_m
+        )
+        shaped, overlaps = [], []
+        for i, ok in zip(whole, plausible, strict=True):
+            if not ok:
+                out[i] = BlobRejection.WRONG_SIZE
+                continue
+            c = cands[i]
+            # a dark frame's high gain roughens outlines: allow half as much again
+            allowed = deviation_allowed_px(c.blob.axes_px[1]) * (1.5 if noisy else 1.0)
+            deviation = ellipse_deviation_px(c)
+            if deviation > allowed:
+                out[i] = BlobRejection.NOT_ELLIPSE
+                continue
+            shaped.append(i)
+            overlaps.append(math.exp(-((deviation / allowed) ** 2) / 2))
+        if shaped:
+            rims = np.stack([ellipse_points_px(cands[i].blob) for i in shaped])
+            ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
+            centres, radii, residuals = fit_circles(ground)
+            for k, i in enumerate(shaped):
+                centre = (float(centres[k, 0]), float(centres[k, 1]))
+                out[i] = ring_from_fit(
+                    cands[i].blob, centre, float(radii[k]), float(residuals[k]), overlaps[k], config
+                )
+    for i, c in enumerate(cands):
+        if c.blob.touches_edge:
+            circle = fit_floor_circle(c, camera)
+            if circle is None or circle.arc_fraction < 0.35:
+                out[i] = BlobRejection.CUT_BY_EDGE
+            else:
+                out[i] = ring_from_fit(
+                    c.blob, circle.centre_m, circle.radius_m, circle.residual_m, 1.0, config
+                )
+    return out
+
+
+def ring_from_fit(
+    blob: Blob,
+    centre: tuple[float, float],
+    radius: float,
+    residual: float,
+    shape_fit: float,
+    config: Config,
+) -> Ring | BlobRejection:
+    if not (math.isfinite(radius) and math.isfinite(centre[0]) and math.isfinite(centre[1])):
+        return BlobRejection.OFF_FLOOR
+    rel = residual / max(radius, 1e-9)
+    # a thin far blob's axes are off by a fraction of a pixel: its floor fit is rougher
+    allowed = 0.15 + 1.0 / max(blob.axes_px[1], 1.0)
+    if rel > allowed:
+        return BlobRejection.NOT_ELLIPSE
+    size = size_class(radius, config)
+    if size is None:
+        return BlobRejection.WRONG_SIZE
+    fit = max(0.0, min(1.0, shape_fit)) * math.exp(-((rel / allowed) ** 2))
+    return Ring(blob, centre, radius, size, fit)
+
+
+def reclosed(
+    cands: list[BlobCandidate],
+    rings: list[Ring | BlobRejection],
+    camera: CameraModel,
+    config: Config,
+    size: tuple[int, int],
+) -> list[Ring | BlobRejection]:
+    """A noisy frame's non-elliptical blobs tested again after a closing sized to each."""
+    out = list(rings)
+    for i, (c, ring) in enumerate(zip(cands, rings, strict=True)):
+        if ring is not BlobRejection.NOT_ELLIPSE or c.blob.touches_edge:
+            continue
+        closed = reclose(c, size)
+        if closed is not None:
+            again = rings_of([closed], camera, config, noisy=True)[0]
+            if isinstance(again, Ring):
+                out[i] = again
+    return out
