@@ -54,7 +54,6 @@ class Thresholds:
     lut: Image  # (256, 1, 3) uint8 tables for H, S, V
     median_v: float = 255.0  # the frame's median brightness (255: not measured)
     noise_v: float = 0.0  # the frame's grain (`image_noise`; 0: not measured)
-    floor: tuple[int, ...] = ()  # per colour the floor's level: S top (hue), median V (value)
     dark_bits: int = 0  # the bits of the colours segmented by value
     extra_bits: int = 0  # bits beyond the colours: pixels that may be ink of any colour
 
@@ -211,12 +210,11 @@ def adaptive_thresholds(
     grain = image_noise(hsv[..., 2]) if noise_v is None else noise_v
     noisy = is_noisy(median_v, grain)
     band_scale = NOISY_BAND_SCALE if noisy else 1.0
-    s_mins, gates, floors = [], [], []
+    s_mins, gates = [], []
     for spec in colours.values():
         if spec.segment_by == "value":
             s_mins.append(0)
             gates.append(int(min(spec.v_max, max(8.0, 0.45 * median_v))))
-            floors.append(int(median_v))
             continue
         band = cv2.LUT(hue, _hue_mask(spec, band_scale).astype(np.uint8) * 255)
         mask = cv2.bitwise_and(band, bright)
@@ -224,11 +222,10 @@ def adaptive_thresholds(
         floor_s = _floor_level(hist, noisy) if float(hist.sum()) > 16 else 0.0
         cap = spec.s_min if noisy or s_max is None else min(spec.s_min, s_max)
         s_mins.append(int(min(cap, max(25.0, floor_s + 25.0))))
-        floors.append(int(floor_s))
         gates.append(v_gate)
     dim_v = int(NOISY_DIM_FRACTION * median_v) if noisy else None
     thr = thresholds_from(colours, s_mins, gates, band_scale, chroma=noisy, dim_v=dim_v)
-    return replace(thr, median_v=median_v, noise_v=grain, floor=tuple(floors))
+    return replace(thr, median_v=median_v, noise_v=grain)
 
 
 def label_image(hsv: Image, thresholds: Thresholds) -> Image:
