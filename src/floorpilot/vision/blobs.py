@@ -223,9 +223,10 @@ def find_colour_blobs(
     closing and one labelling of the union, then each component's colour from its bits.
     `prefilter(stats, centroids)` may drop components cheaply, before any measuring.
     `extra_bits`: label bits that are no colour (`names`). `weak_bits`: bits (a dark colour's,
-    or extra ones) whose pixels join a component's colour when one hue colour (not a weak bit)
-    covers at least half of it — in a noisy frame a coloured ink's grainy pixels fall below the
-    darkness threshold or out of its hue band, and patterns never overlap, so they are one ink.
+    or extra ones) whose pixels join a component's colour when one colour of the others covers
+    a third of it and every other at most a fifth as much (`_dominant`) — in a noisy frame a
+    coloured ink's grainy pixels fall below the darkness threshold or out of its hue band, and
+    patterns never overlap, so they are one ink.
     `rim`: cut each blob again at its own rim before measuring it (`RimCut`).
     Returns (blobs, rejected, number of components dropped by the prefilter); the first
     `_MAX_REPORTED` dropped ones are in `rejected` as `WRONG_SIZE`."""
