@@ -324,6 +324,7 @@ def _detect_floorpilot(
     groupings: list[Grouping] = []
     rejected_groups: list[RejectedGroup] = []
     t_min = config.detector.t_min_area_px
+    lenient: Thresholds | None = None  # for the third-circle check, built once when needed
     for cands in candidates.values():
         unique = _dedupe(cands)
         rings = []
@@ -355,7 +356,8 @@ def _detect_floorpilot(
                 rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
         g, rg = group_metric(rings, config.patterns, config.detector, camera)
         if any(x.kind is PatternKind.PATH and not x.partial for x in g):
-            g = complete_triples(g, frame, _coarse_thresholds(thr, config), config.patterns, camera)
+            lenient = lenient or _coarse_thresholds(thr, config)
+            g = complete_triples(g, frame, lenient, config.patterns, camera)
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
