@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -14,12 +15,12 @@ import floorpilot
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.measures import Travel
-from floorpilot.patterns.layout import PatternKind
+from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.sim.render import Renderer, RenderOptions
 from floorpilot.sim.site import Pose
 from floorpilot.sim.world import generate_site_seeded
 from floorpilot.vision import FrameIssue, detect
-from floorpilot.vision.result import BlobRejection
+from floorpilot.vision.result import BlobRejection, DetectedCircle
 
 GOLDEN = Path(__file__).resolve().parents[1] / "sim" / "golden"
 CFG = load_config()
@@ -103,6 +104,36 @@ def test_json_schema():
     home = next(q for q in d["patterns"] if q["kind"] == "home")
     assert home["direction"] is None
     assert home["theta_R_deg"] is None
+
+
+def _plain(value: object) -> bool:
+    """True when `value` holds only JSON's own Python types (no NumPy scalars)."""
+    if isinstance(value, dict):
+        return all(isinstance(k, str) and _plain(v) for k, v in value.items())
+    if isinstance(value, list):
+        return all(_plain(v) for v in value)
+    return value is None or type(value) in (bool, int, float, str)
+
+
+def test_json_holds_plain_types_even_from_numpy_measures():
+    circle = DetectedCircle(
+        CircleSize.LARGE,
+        "red",
+        (np.float64(320.123), np.float64(240.5)),
+        (np.int64(300), np.int64(230), np.int64(340), np.int64(250)),  # type: ignore[arg-type]
+        (np.float64(40.0), np.float64(20.0)),
+        (np.float64(1.5), np.float64(-0.25)),
+        np.float64(0.05),  # type: ignore[arg-type]
+        np.float64(0.9),  # type: ignore[arg-type]
+    )
+    d = circle.to_dict()
+    assert _plain(d), d
+    assert json.loads(json.dumps(d)) == d
+    for name in ("clean_full", "harsh_bright", "harsh_dim_pan"):
+        image, _ = golden(name)
+        frame = detect(image, CFG).to_dict()
+        assert _plain(frame)
+        assert json.loads(json.dumps(frame)) == frame
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ frame of DESIGN.md (x forward, y left), metres. Angles radians inside, degrees i
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -91,6 +92,11 @@ class RejectedGroup:
     reason: GroupRejection
 
 
+def _rounded(values: Sequence[float], digits: int) -> list[float]:
+    """Plain Python floats (JSON-ready even when the measures are NumPy scalars)."""
+    return [round(float(v), digits) for v in values]
+
+
 @dataclass(frozen=True)
 class DetectedCircle:
     size: CircleSize
@@ -105,10 +111,10 @@ class DetectedCircle:
     def to_dict(self) -> dict[str, Any]:
         return {
             "size": self.size.value,
-            "centroid_px": [round(self.centroid_px[0], 2), round(self.centroid_px[1], 2)],
-            "bbox_px": list(self.bbox_px),
-            "axes_px": [round(self.axes_px[0], 2), round(self.axes_px[1], 2)],
-            "ground_m": [round(self.ground_m[0], 4), round(self.ground_m[1], 4)],
+            "centroid_px": _rounded(self.centroid_px, 2),
+            "bbox_px": [int(v) for v in self.bbox_px],
+            "axes_px": _rounded(self.axes_px, 2),
+            "ground_m": _rounded(self.ground_m, 4),
         }
 
 
@@ -130,18 +136,18 @@ class DetectedPattern:
 
     def to_dict(self) -> dict[str, Any]:
         def deg(a: float | None) -> float | None:
-            return None if a is None else round(math.degrees(a), 2)
+            return None if a is None else round(math.degrees(float(a)), 2)
 
         return {
             "kind": self.kind.value,
             "colour": self.colour,
             "direction": None if self.direction is None else self.direction.value,
-            "position_m": [round(self.position_m[0], 4), round(self.position_m[1], 4)],
-            "D_L_m": round(self.d_l_m, 4),
+            "position_m": _rounded(self.position_m, 4),
+            "D_L_m": round(float(self.d_l_m), 4),
             "A_L_deg": deg(self.a_l_rad),
             "theta_R_deg": deg(self.theta_r_rad),
             "turn_deg": deg(self.turn_rad),
-            "score": round(self.score, 3),
+            "score": round(float(self.score), 3),
             "partial": self.partial,
             "circles": [c.to_dict() for c in self.circles],
         }
@@ -195,7 +201,7 @@ class FrameResult:
             "image": self.image,
             "width": self.width_px,
             "height": self.height_px,
-            "time_ms": round(self.time_ms, 3),
+            "time_ms": round(float(self.time_ms), 3),
             "mode": self.mode,
             "patterns": [p.to_dict() for p in self.patterns],
             "target": None if colour is None else self.target(colour, travel),
