@@ -65,6 +65,11 @@ class Thresholds:
     def bit(self, colour: str) -> int:
         return 1 << self.names.index(colour)
 
+    @functools.cached_property
+    def channel_luts(self) -> tuple[Image, Image, Image]:
+        """The H, S and V tables as contiguous one-channel tables."""
+        return tuple(np.ascontiguousarray(self.lut[:, 0, c]) for c in range(3))  # type: ignore[return-value]
+
 
 NOISY_MEDIAN_V = 100  # a frame darker than this (median V) ...
 NOISY_GRAIN_V = 3.0  # ... and at least this grainy is segmented as a high-gain frame
@@ -120,6 +125,35 @@ def thresholds_from(
     mark pixels that may be ink of any colour: with `chroma`, pixels more saturated than the
     strictest hue colour asks (plus `NOISY_CHROMA_MARGIN`), whatever their hue; with `dim_v`,
     pixels no brighter than it."""
+    key = tuple(colours.items())
+    args = (tuple(int(v) for v in s_min), tuple(int(v) for v in v_gate))
+    try:
+        return _thresholds_cached(key, *args, float(band_scale), chroma, dim_v)
+    except TypeError:  # an unhashable colour spec: build the tables afresh
+        return _build_thresholds(key, *args, float(band_scale), chroma, dim_v)
+
+
+@functools.lru_cache(maxsize=256)
+def _thresholds_cached(
+    colours: tuple[tuple[str, ColourSpec], ...],
+    s_min: tuple[int, ...],
+    v_gate: tuple[int, ...],
+    band_scale: float,
+    chroma: bool,
+    dim_v: int | None,
+) -> Thresholds:
+    return _build_thresholds(colours, s_min, v_gate, band_scale, chroma, dim_v)
+
+
+def _build_thresholds(
+    items: tuple[tuple[str, ColourSpec], ...],
+    s_min: tuple[int, ...],
+    v_gate: tuple[int, ...],
+    band_scale: float,
+    chroma: bool,
+    dim_v: int | None,
+) -> Thresholds:
+    colours = dict(items)
     names = tuple(colours)
     if len(names) > MAX_COLOURS:
         raise ValueError(f"detector: {len(names)} colours configured; at most {MAX_COLOURS}")
@@ -150,11 +184,13 @@ def thresholds_from(
         tables[:, 1] |= bit
         tables[levels <= dim_v, 2] |= bit
         extra |= 1 << free
+    lut = tables.reshape(256, 1, 3)
+    lut.setflags(write=False)  # shared by every frame with these thresholds
     return Thresholds(
         names,
-        tuple(int(v) for v in s_min),
-        tuple(int(v) for v in v_gate),
-        tables.reshape(256, 1, 3),
+        s_min,
+        v_gate,
+        lut,
         dark_bits=sum(1 << k for k in dark),
         extra_bits=extra,
     )
@@ -205,20 +241,19 @@ def adaptive_thresholds(
     hsv = np.ascontiguousarray(hsv)
     median_v = _percentile(cv2.calcHist([hsv], [2], None, [256], [0, 256]), 0.5)
     v_gate = max(12, int(0.2 * median_v))
-    hue = hsv[..., 0]
     bright = cv2.compare(hsv[..., 2], v_gate, cv2.CMP_GE)  # type: ignore[call-overload]
     grain = image_noise(hsv[..., 2]) if noise_v is None else noise_v
     noisy = is_noisy(median_v, grain)
     band_scale = NOISY_BAND_SCALE if noisy else 1.0
+    # one (H, S) histogram of the lit pixels; each colour's S histogram is its hue band's rows
+    hue_sat = cv2.calcHist([hsv], [0, 1], bright, [180, 256], [0, 180, 0, 256])
     s_mins, gates = [], []
     for spec in colours.values():
         if spec.segment_by == "value":
             s_mins.append(0)
             gates.append(int(min(spec.v_max, max(8.0, 0.45 * median_v))))
             continue
-        band = cv2.LUT(hue, _hue_mask(spec, band_scale).astype(np.uint8) * 255)
-        mask = cv2.bitwise_and(band, bright)
-        hist = cv2.calcHist([hsv], [1], mask, [256], [0, 256])
+        hist = hue_sat[_hue_mask(spec, band_scale)[:180]].sum(axis=0)
         floor_s = _floor_level(hist, noisy) if float(hist.sum()) > 16 else 0.0
         cap = spec.s_min if noisy or s_max is None else min(spec.s_min, s_max)
         s_mins.append(int(min(cap, max(25.0, floor_s + 25.0))))
@@ -229,16 +264,24 @@ def adaptive_thresholds(
 
 
 def label_image(hsv: Image, thresholds: Thresholds) -> Image:
-    """Step 2 (ii)–(v): uint8 label image, bit k set where colour k passes, 0 elsewhere."""
-    looked = cv2.LUT(hsv, thresholds.lut)
-    ch, cs, cv = cv2.split(looked)
-    return cv2.bitwise_and(cv2.bitwise_and(ch, cs), cv)
+    """Step 2 (ii)–(v): uint8 label image, bit k set where colour k passes, 0 elsewhere.
+    (Each channel through its own one-channel table: OpenCV's three-channel table lookup
+    takes three times as long.)"""
+    h, s, v = cv2.split(hsv)
+    th, ts, tv = thresholds.channel_luts
+    return cv2.bitwise_and(cv2.bitwise_and(cv2.LUT(h, th), cv2.LUT(s, ts)), cv2.LUT(v, tv))
+
+
+@functools.lru_cache(maxsize=64)
+def _bit_table(bit: int) -> Image:
+    table = np.where(np.arange(256) & bit, 255, 0).astype(np.uint8)
+    table.setflags(write=False)
+    return table
 
 
 def colour_mask(labels: Image, bit: int) -> Image:
-    """uint8 mask (255 where bit `bit` of the label image is set, 0 elsewhere)."""
-    hit = cv2.bitwise_and(labels, bit)  # type: ignore[call-overload]  # scalar operand
-    mask: Image = cv2.compare(hit, 0, cv2.CMP_GT)  # type: ignore[call-overload]
+    """uint8 mask (255 where any of the bits `bit` of the label image is set, 0 elsewhere)."""
+    mask: Image = cv2.LUT(labels, _bit_table(bit))
     return mask
 
 
