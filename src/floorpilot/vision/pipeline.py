@@ -190,31 +190,36 @@ def _coarse_boxes(
     boxes: dict[str, list[Box]] = {}
     for name in thr.names:
         mask = colour_mask(labels, coarse.bit(name))
+        if cv2.countNonZero(mask) < min_area:
+            continue  # no component could be large enough
+        bx, by, bw, bh = cv2.boundingRect(mask)  # label only where this colour is
         n, _, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
-            mask, 8, cv2.CV_32S, cv2.CCL_GRANA
+            mask[by : by + bh, bx : bx + bw], 8, cv2.CV_32S, cv2.CCL_GRANA
         )
+        stats[:, 0] += bx
+        stats[:, 1] += by
         keep = np.flatnonzero(stats[1:n, 4] >= min_area) + 1
         if len(keep) == 0:
             continue
+        centroids = centroids + np.array([bx, by], np.float64)
         per_m = expected_width_px(np.asarray(2 * centroids[keep] + 0.5, np.float64), camera)
         width = 2.0 * stats[keep, 2]
         ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
             width <= 1.9 * p.large_diameter_m * per_m + 6
         )
-        found = []
-        for i in keep[ok]:
-            x, y, bw, bh, _ = (int(v) for v in stats[i])
-            pad = 3 + max(bw, bh) // 8
-            found.append(
-                (
-                    max(0, 2 * (x - pad)),
-                    max(0, 2 * (y - pad)),
-                    min(w - 1, 2 * (x + bw + pad)),
-                    min(h - 1, 2 * (y + bh + pad)),
-                )
-            )
-        if found:
-            boxes[name] = _merge_boxes(found)
+        x, y, bw, bh = (stats[keep[ok], j].astype(np.int64) for j in range(4))
+        if len(x) == 0:
+            continue
+        pad = 3 + np.maximum(bw, bh) // 8
+        found = np.column_stack(
+            [
+                np.maximum(0, 2 * (x - pad)),
+                np.maximum(0, 2 * (y - pad)),
+                np.minimum(w - 1, 2 * (x + bw + pad)),
+                np.minimum(h - 1, 2 * (y + bh + pad)),
+            ]
+        )
+        boxes[name] = _merge_boxes([tuple(b) for b in found.tolist()])
     return boxes, thr
 
 
@@ -262,9 +267,8 @@ def _refine(
     regions = _merge_boxes([b for bs in boxes.values() for b in bs])
     if sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for b in regions) > 0.5 * w * h:
         regions = [(0, 0, w - 1, h - 1)]  # most of the frame: one full pass is cheaper
-    wanted = thr.extra_bits
-    for name in boxes:
-        wanted |= thr.bit(name)
+    every = ((1 << len(thr.names)) - 1) | thr.extra_bits
+    colour_boxes = [(thr.bit(name), b) for name, bs in boxes.items() for b in bs]
     prefilter = _size_prefilter(camera, config)
     weak_bits = thr.dark_bits | thr.extra_bits if thr.noisy else 0
     current = tuple(
@@ -285,7 +289,16 @@ def _refine(
                 current,
                 det.rim_level,
             )
-        if wanted != ((1 << len(thr.names)) - 1) | thr.extra_bits:  # some colours not wanted
+        # only the colours that have a candidate here: ink of another colour (a dark tile
+        # beside a red circle) would join its blobs and need splitting off again; a noisy
+        # frame keeps them all, as its weak bits join the colour that dominates a blob
+        wanted = every
+        if not thr.noisy:
+            wanted = thr.extra_bits
+            for bit, (b0, b1, b2, b3) in colour_boxes:
+                if u0 <= b0 and v0 <= b1 and b2 <= u1 and b3 <= v1:
+                    wanted |= bit
+        if wanted != every:
             labels = cv2.bitwise_and(labels, wanted)  # type: ignore[call-overload]
         kept, rej, _ = find_colour_blobs(
             labels,

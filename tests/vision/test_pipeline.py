@@ -1,0 +1,44 @@
+"""The pipeline's own helpers: merging candidate boxes into regions."""
+
+from __future__ import annotations
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from floorpilot.vision.pipeline import _merge_boxes
+
+box = st.tuples(
+    st.integers(0, 600), st.integers(0, 440), st.integers(1, 80), st.integers(1, 60)
+).map(lambda t: (t[0], t[1], t[0] + t[2], t[1] + t[3]))
+
+
+def _overlap(a: tuple[int, ...], b: tuple[int, ...]) -> bool:
+    return a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3]
+
+
+@given(st.lists(box, max_size=40))
+def test_merged_boxes_cover_every_box_and_never_overlap(boxes):
+    merged = _merge_boxes(boxes)
+    assert len(merged) <= len(boxes)
+    for i, a in enumerate(merged):
+        assert all(not _overlap(a, b) for b in merged[i + 1 :])
+    for b in boxes:
+        inside = [
+            m for m in merged if m[0] <= b[0] and m[1] <= b[1] and b[2] <= m[2] and b[3] <= m[3]
+        ]
+        assert len(inside) == 1
+    for m in merged:  # each region is exactly the bounding box of the boxes it holds
+        held = [b for b in boxes if m[0] <= b[0] and m[1] <= b[1] and b[2] <= m[2] and b[3] <= m[3]]
+        assert (min(b[0] for b in held), min(b[1] for b in held)) == m[:2]
+        assert (max(b[2] for b in held), max(b[3] for b in held)) == m[2:]
+
+
+def test_a_chain_of_overlaps_becomes_one_region():
+    boxes = [(0, 0, 10, 10), (10, 10, 20, 20), (20, 20, 30, 30), (100, 100, 110, 110)]
+    assert sorted(_merge_boxes(boxes)) == [(0, 0, 30, 30), (100, 100, 110, 110)]
+
+
+def test_boxes_that_overlap_only_after_a_merge_are_merged():
+    # (0,0,10,10)+(5,5,40,12) span to x 40, which then overlaps (35,0,45,3)
+    boxes = [(0, 0, 10, 10), (5, 5, 40, 12), (35, 0, 45, 3)]
+    assert _merge_boxes(boxes) == [(0, 0, 45, 12)]
