@@ -13,10 +13,11 @@ from hypothesis import strategies as st
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
-from floorpilot.vision.blobs import RimCut, find_blobs, find_colour_blobs, reclose
+from floorpilot.vision.blobs import RimCut, _percentiles, find_blobs, find_colour_blobs, reclose
 from floorpilot.vision.circles import deviation_allowed_px
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
+    ellipse_deviations_px,
     eq17_residual,
     fit_circle,
     fit_circles,
@@ -82,6 +83,36 @@ def test_shape_tests_reject_a_rectangle_and_a_strip():
     cv2.line(strip, (10, 20), (190, 100), 255, 5)
     blob = find_blobs(strip, "red", t_min_area_px=10)[0][0]
     assert ellipse_deviation_px(blob) > 2 * deviation_allowed_px(blob.blob.axes_px[1])
+
+
+def test_batched_shape_test_matches_one_blob_at_a_time():
+    mask = np.zeros((200, 300), np.uint8)
+    cv2.ellipse(mask, (60, 60), (30, 14), 20, 0, 360, 255, -1)
+    cv2.rectangle(mask, (150, 30), (230, 90), 255, -1)
+    cv2.line(mask, (20, 150), (280, 190), 255, 5)
+    kept = find_blobs(mask, "red", t_min_area_px=10)[0]
+    assert len(kept) == 3
+    batched = ellipse_deviations_px(kept)
+    one_by_one = [float(np.std(_radial(c))) for c in kept]
+    assert batched == pytest.approx(one_by_one, rel=1e-9, abs=1e-12)
+    assert ellipse_deviations_px([]).shape == (0,)
+
+
+def _radial(c):
+    """Each outline point's radial distance to the blob's moment ellipse (reference)."""
+    b = c.blob
+    ca, sa = math.cos(b.angle_rad), math.sin(b.angle_rad)
+    du, dv = c.contour_px[:, 0] - b.centroid_px[0], c.contour_px[:, 1] - b.centroid_px[1]
+    x, y = du * ca + dv * sa, -du * sa + dv * ca
+    norm = np.sqrt((x / (b.axes_px[0] / 2)) ** 2 + (y / (b.axes_px[1] / 2)) ** 2)
+    return np.hypot(x, y) * (1 - 1 / norm)
+
+
+@given(st.lists(st.integers(0, 255), min_size=1, max_size=300))
+def test_percentiles_match_numpy(values):
+    v = np.array(values, np.uint8)
+    qs = (30.0, 50.0, 70.0)
+    assert _percentiles(v, qs) == pytest.approx(np.percentile(v, qs), abs=1e-9)
 
 
 def test_too_small_blobs_are_reported():

@@ -328,7 +328,7 @@ def split_merged(
     if values.size < 2 * t_min_area_px:
         return []
     min_core = max(4, t_min_area_px // 6)
-    levels = np.percentile(values, (30.0, 50.0, 70.0))
+    levels = _percentiles(values, (30.0, 50.0, 70.0))
     if float(levels[-1] - levels[0]) < 6.0:  # evenly inked: no weaker seam to split along
         return []
     for level in levels:
@@ -354,6 +354,15 @@ def split_merged(
         if len(parts) >= 2:
             return parts
     return []
+
+
+def _percentiles(values: Image, qs: tuple[float, ...]) -> NDArray[np.float64]:
+    """np.percentile's default (linear) percentiles of a small array, without its overhead."""
+    ranked = np.sort(values.ravel()).astype(np.float64)
+    pos = np.asarray(qs, np.float64) / 100.0 * (len(ranked) - 1)
+    lo = np.floor(pos).astype(np.intp)
+    hi = np.minimum(lo + 1, len(ranked) - 1)
+    return np.asarray(ranked[lo] + (pos - lo) * (ranked[hi] - ranked[lo]), np.float64)
 
 
 def reclose(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidate | None:

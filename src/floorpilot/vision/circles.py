@@ -21,7 +21,7 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import BlobCandidate, reclose
 from floorpilot.vision.ellipses import (
-    ellipse_deviation_px,
+    ellipse_deviations_px,
     ellipse_points_px,
     fit_circles,
     fit_floor_circle,
@@ -104,6 +104,9 @@ def rings_of(
             majors <= 1.8 * p.large_diameter_m * per_m
         )
         shaped, overlaps = [], []
+        sized = [i for i, ok in zip(whole, plausible, strict=True) if ok]
+        spread = ellipse_deviations_px([cands[i] for i in sized]).tolist()
+        deviations = dict(zip(sized, spread, strict=True))
         for i, ok in zip(whole, plausible, strict=True):
             if not ok:
                 out[i] = BlobRejection.WRONG_SIZE
@@ -111,7 +114,7 @@ def rings_of(
             c = cands[i]
             # a dark frame's high gain roughens outlines: allow half as much again
             allowed = deviation_allowed_px(c.blob.axes_px[1]) * (1.5 if noisy else 1.0)
-            deviation = ellipse_deviation_px(c)
+            deviation = deviations[i]
             if deviation > allowed:
                 out[i] = BlobRejection.NOT_ELLIPSE
                 continue

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,7 @@ from floorpilot.vision.result import Blob
 __all__ = [
     "FloorCircle",
     "ellipse_deviation_px",
+    "ellipse_deviations_px",
     "ellipse_points_px",
     "eq17_residual",
     "fit_circle",
@@ -70,17 +72,33 @@ def ellipse_deviation_px(candidate: BlobCandidate) -> float:
     contour point's radial distance to the ellipse, about its mean (the contour runs through
     boundary pixel centres, half a pixel inside the true edge). About 0.3–0.6 px for an imaged
     circle, several pixels for a rectangle, strip or blotch of the same moments."""
-    blob = candidate.blob
-    pts = candidate.contour_px
-    a, b = blob.axes_px[0] / 2, blob.axes_px[1] / 2
-    ca, sa = math.cos(blob.angle_rad), math.sin(blob.angle_rad)
-    du, dv = pts[:, 0] - blob.centroid_px[0], pts[:, 1] - blob.centroid_px[1]
+    return float(ellipse_deviations_px([candidate])[0])
+
+
+def ellipse_deviations_px(candidates: Sequence[BlobCandidate]) -> F64:
+    """`ellipse_deviation_px` of many blobs at once: all outlines in one vectorised pass."""
+    if not candidates:
+        return np.zeros(0)
+    counts = np.array([len(c.contour_px) for c in candidates])
+    owner = np.repeat(np.arange(len(candidates)), counts)
+    pts = np.concatenate([c.contour_px for c in candidates])
+    cu, cv, a, b, angle = np.array(
+        [
+            (*c.blob.centroid_px, c.blob.axes_px[0] / 2, c.blob.axes_px[1] / 2, c.blob.angle_rad)
+            for c in candidates
+        ]
+    ).T
+    ca, sa = np.cos(angle)[owner], np.sin(angle)[owner]
+    du, dv = pts[:, 0] - cu[owner], pts[:, 1] - cv[owner]
     x, y = du * ca + dv * sa, -du * sa + dv * ca
     dist = np.hypot(x, y)
-    norm = np.sqrt((x / a) ** 2 + (y / b) ** 2)
+    norm = np.sqrt((x / a[owner]) ** 2 + (y / b[owner]) ** 2)
     with np.errstate(divide="ignore", invalid="ignore"):
         radial = np.where(norm > 0, dist * (1 - 1 / norm), 0.0)
-    return float(np.std(radial))
+    n = len(candidates)
+    mean = np.bincount(owner, radial, n) / counts
+    spread = radial - mean[owner]
+    return np.asarray(np.sqrt(np.bincount(owner, spread * spread, n) / counts), np.float64)
 
 
 def fit_circle(points: F64) -> tuple[tuple[float, float], float, float]:
