@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -42,3 +44,34 @@ def test_boxes_that_overlap_only_after_a_merge_are_merged():
     # (0,0,10,10)+(5,5,40,12) span to x 40, which then overlaps (35,0,45,3)
     boxes = [(0, 0, 10, 10), (5, 5, 40, 12), (35, 0, 45, 3)]
     assert _merge_boxes(boxes) == [(0, 0, 45, 12)]
+
+
+def test_tracking_does_not_check_a_known_path_pair_again(monkeypatch):
+    import cv2
+
+    import floorpilot.vision.pipeline as pipeline
+    from floorpilot.config import load_config
+    from floorpilot.patterns.layout import PatternKind
+
+    golden = Path(__file__).resolve().parents[1] / "sim" / "golden" / "clean_full.jpg"
+    image = cv2.imread(str(golden))
+    config = load_config()
+    full = pipeline.detect(image, config)
+    assert any(p.kind is PatternKind.PATH for p in full.patterns)
+    checked: list[PatternKind] = []
+    real = pipeline.complete_triples
+
+    def spy(groupings, *args):  # type: ignore[no-untyped-def]
+        checked.extend(g.kind for g in groupings)
+        return real(groupings, *args)
+
+    monkeypatch.setattr(pipeline, "complete_triples", spy)
+    tracked = pipeline.detect(image, config, previous=full)
+    assert tracked.tracked
+    assert PatternKind.PATH not in checked  # each path pair sits where the last frame had one
+    assert [(p.kind, p.colour) for p in tracked.patterns] == [
+        (p.kind, p.colour) for p in full.patterns
+    ]
+    checked.clear()
+    pipeline.detect(image, config)  # a whole-frame search checks every pair
+    assert PatternKind.PATH in checked

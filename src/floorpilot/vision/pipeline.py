@@ -324,7 +324,11 @@ def _detect_floorpilot(
     camera: CameraModel,
     boxes: dict[str, list[Box]] | None,
     thr: Thresholds | None = None,
+    known_paths: Sequence[tuple[str, tuple[float, float]]] = (),
 ) -> FrameResult:
+    """`known_paths`: (colour, floor position) of path patterns the previous frame found; a
+    pair at one of them is not checked again for a third circle (the whole-frame search,
+    every `detector.full_search_every` frames, checks it again)."""
     h, w = frame.shape[:2]
     if boxes is None:
         boxes, thr = _coarse_boxes(frame, config, camera)
@@ -368,12 +372,23 @@ def _detect_floorpilot(
             else:
                 rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
         g, rg = group_metric(rings, config.patterns, config.detector, camera)
-        if any(x.kind is PatternKind.PATH and not x.partial for x in g):
+        known = [x for x in g if _is_known_path(x, known_paths, config.patterns.spacing_m)]
+        fresh = [x for x in g if not any(x is k for k in known)]
+        if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
             lenient = lenient or _coarse_thresholds(thr, config)
-            g = complete_triples(g, frame, lenient, config.patterns, camera)
+            g = known + complete_triples(fresh, frame, lenient, config.patterns, camera)
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
+
+
+def _is_known_path(
+    g: Grouping, known: Sequence[tuple[str, tuple[float, float]]], within_m: float
+) -> bool:
+    if g.kind is not PatternKind.PATH or not known:
+        return False
+    x, y = g.rings[1].ground_m  # the large circle: `DetectedPattern.position_m`
+    return any(c == g.colour and math.hypot(x - px, y - py) <= within_m for c, (px, py) in known)
 
 
 def _in_line_candidates(
@@ -427,7 +442,8 @@ def _detect_tracked(
                 (max(0, u0 - pad), max(0, v0 - pad), min(w - 1, u1 + pad), min(h - 1, v1 + pad))
             )
     boxes = {k: _merge_boxes(v) for k, v in boxes.items()}
-    result = _detect_floorpilot(frame, config, camera, boxes, previous.thresholds)
+    paths = [(p.colour, p.position_m) for p in previous.patterns if p.kind is PatternKind.PATH]
+    result = _detect_floorpilot(frame, config, camera, boxes, previous.thresholds, paths)
     want = sorted((p.kind, p.colour) for p in previous.patterns)
     got = sorted((p.kind, p.colour) for p in result.patterns)
     if got != want:
