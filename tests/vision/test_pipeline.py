@@ -75,3 +75,49 @@ def test_tracking_does_not_check_a_known_path_pair_again(monkeypatch):
     checked.clear()
     pipeline.detect(image, config)  # a whole-frame search checks every pair
     assert PatternKind.PATH in checked
+
+
+def test_tracking_falls_back_to_the_whole_frame_when_circles_moved_out_of_reach():
+    import cv2
+    import numpy as np
+
+    from floorpilot.config import load_config
+    from floorpilot.vision.pipeline import detect
+
+    golden = Path(__file__).resolve().parents[1] / "sim" / "golden" / "clean_full.jpg"
+    image = cv2.imread(str(golden))
+    config = load_config()
+    full = detect(image, config)
+    nudged = detect(image, config, previous=full)
+    assert nudged.tracked
+    # the view shifted 40 px down: circles leave the regions tracking searches
+    moved = cv2.warpAffine(
+        image, np.float32([[1, 0, 0], [0, 1, 40]]), (640, 480), borderMode=cv2.BORDER_REPLICATE
+    )
+    again = detect(moved, config, previous=full)
+    assert not again.tracked
+    whole = detect(moved, config)
+    assert [p.to_dict()["circles"] for p in again.patterns] == [
+        p.to_dict()["circles"] for p in whole.patterns
+    ]
+
+
+def test_a_circle_at_a_region_border_is_cut():
+    from floorpilot.patterns.layout import CircleSize, PatternKind
+    from floorpilot.vision.pipeline import _cut_by_region
+    from floorpilot.vision.result import DetectedCircle, DetectedPattern, FrameResult
+
+    def result(bbox: tuple[int, int, int, int]) -> FrameResult:
+        c = DetectedCircle(
+            CircleSize.LARGE, "red", (0.0, 0.0), bbox, (1.0, 1.0), (1.0, 0.0), 0.1, 1.0
+        )
+        p = DetectedPattern(
+            PatternKind.HOME, "red", None, (c,), (1.0, 0.0), 1.0, 0.0, None, None, 1.0
+        )
+        return FrameResult(640, 480, "floorpilot", (p,))
+
+    regions = [(100, 100, 200, 200), (0, 300, 50, 479)]
+    assert not _cut_by_region(result((120, 120, 180, 180)), regions)
+    assert _cut_by_region(result((100, 120, 180, 180)), regions)  # at the region's left edge
+    assert _cut_by_region(result((120, 120, 180, 200)), regions)  # at its bottom edge
+    assert not _cut_by_region(result((0, 400, 20, 479)), regions)  # at the image's own edges

@@ -437,7 +437,7 @@ def _detect_tracked(
     for p in previous.patterns:
         for c in p.circles:
             u0, v0, u1, v1 = c.bbox_px
-            pad = max(12, (u1 - u0) // 2, (v1 - v0) // 2)
+            pad = max(_TRACK_PAD_PX, (u1 - u0) // 3, (v1 - v0) // 3)
             boxes.setdefault(p.colour, []).append(
                 (max(0, u0 - pad), max(0, v0 - pad), min(w - 1, u1 + pad), min(h - 1, v1 + pad))
             )
@@ -446,9 +446,32 @@ def _detect_tracked(
     result = _detect_floorpilot(frame, config, camera, boxes, previous.thresholds, paths)
     want = sorted((p.kind, p.colour) for p in previous.patterns)
     got = sorted((p.kind, p.colour) for p in result.patterns)
-    if got != want:
+    if got != want or _cut_by_region(result, _merge_boxes([b for v in boxes.values() for b in v])):
         return None
     return replace(result, tracked=True, since_full=previous.since_full + 1)
+
+
+_TRACK_PAD_PX = 16  # tracking: search this far (or a third of its size) round each circle
+
+
+def _cut_by_region(result: FrameResult, regions: list[Box]) -> bool:
+    """Whether a circle of `result` reaches the border of the region it was found in (not
+    an image border): it moved further than tracking searched and may be cut short."""
+    w, h = result.width_px, result.height_px
+    for p in result.patterns:
+        for c in p.circles:
+            u0, v0, u1, v1 = c.bbox_px
+            for r0, s0, r1, s1 in regions:
+                if r0 <= u0 and s0 <= v0 and u1 <= r1 and v1 <= s1:
+                    if (
+                        (u0 == r0 and r0 > 0)
+                        or (v0 == s0 and s0 > 0)
+                        or (u1 == r1 and r1 < w - 1)
+                        or (v1 == s1 and s1 < h - 1)
+                    ):
+                        return True
+                    break
+    return False
 
 
 def _result(
