@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from hypothesis import given
@@ -121,3 +122,20 @@ def test_a_circle_at_a_region_border_is_cut():
     assert _cut_by_region(result((100, 120, 180, 180)), regions)  # at the region's left edge
     assert _cut_by_region(result((120, 120, 180, 200)), regions)  # at its bottom edge
     assert not _cut_by_region(result((0, 400, 20, 479)), regions)  # at the image's own edges
+
+
+@given(st.lists(st.tuples(st.floats(0, 30), st.floats(0, 30)), max_size=40))
+def test_dedupe_keeps_the_first_of_blobs_within_a_pixel(points):
+    from floorpilot.vision.blobs import BlobCandidate
+    from floorpilot.vision.pipeline import _dedupe
+    from floorpilot.vision.result import Blob
+
+    cands = [
+        BlobCandidate(Blob("red", 10.0, p, (0, 0, 1, 1), (2.0, 1.0), 0.0, False), None, None)  # type: ignore[arg-type]
+        for p in points
+    ]
+    expected: list[tuple[float, float]] = []  # the plain quadratic rule
+    for p in points:
+        if all(math.hypot(p[0] - q[0], p[1] - q[1]) > 1.0 for q in expected):
+            expected.append(p)
+    assert [c.blob.centroid_px for c in _dedupe(cands)] == expected

@@ -418,13 +418,19 @@ def _in_line_candidates(
 
 
 def _dedupe(cands: list[BlobCandidate]) -> list[BlobCandidate]:
+    """The blobs in order, less any within 1 px of one kept before it (found twice): kept
+    centroids sit in 1-px cells, so only the 9 cells round a blob need comparing."""
     out: list[BlobCandidate] = []
+    cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
     for c in cands:
         cu, cv = c.blob.centroid_px
-        if all(
-            math.hypot(cu - o.blob.centroid_px[0], cv - o.blob.centroid_px[1]) > 1.0 for o in out
-        ):
+        iu, iv = math.floor(cu), math.floor(cv)
+        near = [
+            p for du in (-1, 0, 1) for dv in (-1, 0, 1) for p in cells.get((iu + du, iv + dv), ())
+        ]
+        if all(math.hypot(cu - pu, cv - pv) > 1.0 for pu, pv in near):
             out.append(c)
+            cells.setdefault((iu, iv), []).append((cu, cv))
     return out
 
 
