@@ -280,6 +280,8 @@ def _refine(
     for u0, v0, u1, v1 in regions:
         hsv = to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1])
         labels = label_image(hsv, thr)
+        if cv2.countNonZero(labels) < det.t_min_area_px // 2:
+            continue  # the coarse candidate was faint clutter: too little ink for any blob
         rim = None
         if det.rim_level > 0 and not thr.noisy:
             rim = RimCut(
