@@ -155,6 +155,22 @@ def test_floor_circle_is_perspective_correct():
     assert fitted.radius_m == pytest.approx(0.1, rel=0.03)
 
 
+def test_black_ink_with_a_colour_cast_is_not_a_colour():
+    """Very dark pixels have meaningless hue and high saturation: a black circle with a red
+    cast (V 28, a quarter of the frame's median) is black, not red."""
+    cols = CFG.patterns.colours
+    frame = np.full((60, 80, 3), (118, 112, 110), np.uint8)  # grey floor, V about 118
+    frame[20:40, 20:40] = (12, 8, 28)  # black ink with a reddish cast: H 174, S 182, V 28
+    frame[20:40, 50:70] = (40, 35, 150)  # red ink in the same light
+    hsv = to_hsv(frame)
+    thr = adaptive_thresholds(hsv, cols)
+    labels = label_image(hsv, thr)
+    red, black = thr.bit("red"), thr.bit("black")
+    assert np.all(labels[20:40, 20:40] & red == 0)
+    assert np.all(labels[20:40, 20:40] & black)
+    assert np.all(labels[20:40, 50:70] & red)
+
+
 def test_label_bits_and_paper_thresholds():
     img = np.full((20, 40, 3), (200, 200, 200), np.uint8)
     img[:, :10] = (40, 35, 205)  # red (BGR)

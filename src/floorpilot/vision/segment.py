@@ -71,6 +71,10 @@ class Thresholds:
         return tuple(np.ascontiguousarray(self.lut[:, 0, c]) for c in range(3))  # type: ignore[return-value]
 
 
+# Hue colours need V of at least this fraction of the frame's median: darker pixels' hue and
+# saturation are noise (black ink with a colour cast reads as a saturated red), while
+# coloured ink stays above 0.6 of the median, and about 0.3 in a half-strength shadow.
+HUE_V_GATE = 0.3
 NOISY_MEDIAN_V = 100  # a frame darker than this (median V) ...
 NOISY_GRAIN_V = 3.0  # ... and at least this grainy is segmented as a high-gain frame
 NOISY_BAND_SCALE = 1.5  # hue bands widen by this in such a frame: its colour casts drift
@@ -233,14 +237,14 @@ def adaptive_thresholds(
 
     Hue colours: S threshold = the top of the floor's saturation inside the colour's hue band
     (`_floor_level`), plus a margin, never above the configured S (so a view filled with ink
-    keeps the configured threshold) and never below 25; V gate = a fifth of the median V, so
-    dark noise, whose hue is meaningless, is not read as colour. Black: V threshold = 45 % of
+    keeps the configured threshold) and never below 25; V gate = `HUE_V_GATE` of the median V,
+    so dark pixels, whose hue is meaningless, are not read as colour. Black: V threshold = 45 % of
     the median V, never above the configured one. A dark, grainy frame (`is_noisy`) widens
     the hue bands by `NOISY_BAND_SCALE` (its casts and chroma noise move ink hues) and reads
     the floor's level robustly to ink filling the band."""
     hsv = np.ascontiguousarray(hsv)
     median_v = _percentile(cv2.calcHist([hsv], [2], None, [256], [0, 256]), 0.5)
-    v_gate = max(12, int(0.2 * median_v))
+    v_gate = max(12, int(HUE_V_GATE * median_v))
     bright = cv2.compare(hsv[..., 2], v_gate, cv2.CMP_GE)  # type: ignore[call-overload]
     grain = image_noise(hsv[..., 2]) if noise_v is None else noise_v
     noisy = is_noisy(median_v, grain)
