@@ -354,6 +354,8 @@ def _ring(x: float, y: float, size: CircleSize, fit: float = 1.0) -> Ring:
         ),
         ([(1.0, 0.0, "s"), (1.25, 0.0, "l"), (1.5, 0.0, "s")], GroupRejection.CONFLICT, ["home"]),
         ([(1.0, 0.0, "s", 0.05), (1.25, 0.0, "l", 0.05)], GroupRejection.LOW_SCORE, []),
+        # a small circle 7.5 m away images to a few pixels, under half of T
+        ([(7.5, 0.0, "s"), (7.75, 0.0, "l")], GroupRejection.TOO_FAR, []),
     ],
 )
 def test_every_grouping_rejection_has_its_reason(layout, reason, kinds):
@@ -375,3 +377,44 @@ def test_a_pair_whose_line_leaves_the_image_is_flagged_partial():
     assert not a.partial
     assert b.partial
     assert b.score == pytest.approx(0.8 * a.score, rel=0.02)
+
+
+def test_too_far_is_where_a_small_circle_images_under_half_of_t():
+    camera = CameraModel.from_config(CFG.camera)
+    small, large = CircleSize.SMALL, CircleSize.LARGE
+    near = [_ring(3.0, 0.0, small), _ring(3.25, 0.0, large)]
+    far = [_ring(6.0, 0.0, small), _ring(6.25, 0.0, large)]
+    (found,), _ = group_metric(near, CFG.patterns, CFG.detector, camera)
+    assert found.kind.value == "path"
+    assert group_metric(far, CFG.patterns, CFG.detector, camera)[0] == []
+    t = np.linspace(0, math.tau, 64, endpoint=False)
+    r = CFG.patterns.small_diameter_m / 2
+
+    def area_px(x_m: float) -> float:
+        uv = camera.ground_to_pixel(np.column_stack([x_m + r * np.cos(t), r * np.sin(t)])).uv_px
+        return float(cv2.contourArea(uv.astype(np.float32)))
+
+    assert area_px(3.0) >= CFG.detector.t_min_area_px / 2 > area_px(6.0)
+
+
+def test_a_circle_cut_by_the_image_edge_is_as_sure_as_the_rim_it_shows():
+    from floorpilot.vision.circles import rings_of
+
+    cam = CameraModel.from_config(CFG.camera)
+    t = np.linspace(0, math.tau, 720, endpoint=False)
+    fits = []
+    for y_m in (0.0, 0.62):  # whole, then cut by the image's left edge
+        rim = np.column_stack([1.2 + 0.1 * np.cos(t), y_m + 0.1 * np.sin(t)])
+        uv = cam.ground_to_pixel(rim).uv_px
+        mask = np.zeros((480, 640), np.uint8)
+        cv2.fillPoly(mask, [np.round(uv * 16).astype(np.int32)], 255, cv2.LINE_8, 4)
+        cands = find_blobs(mask, "red", t_min_area_px=30)[0]
+        (ring,) = rings_of(cands, cam, CFG)
+        assert isinstance(ring, Ring)
+        assert ring.radius_m == pytest.approx(0.1, rel=0.1)
+        fits.append((ring.fit, cands[0].blob.touches_edge))
+    (whole, whole_cut), (cut, cut_cut) = fits
+    assert not whole_cut
+    assert cut_cut
+    assert whole > 0.9
+    assert 0.35 <= cut < 0.9

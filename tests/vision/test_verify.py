@@ -89,3 +89,16 @@ def test_no_ink_or_ink_everywhere_leaves_the_pair_a_path():
         True,
     )
     assert complete_triples([partial], flooded, _thresholds(), CFG.patterns, CAMERA) == [partial]
+
+
+def test_a_completion_scoring_under_the_minimum_leaves_the_pair_a_path():
+    frame = np.full((480, 640, 3), 225, np.uint8)
+    small, large = (3.0, 0.2), (3.25, 0.2)
+    for centre, r in ((small, 0.05), (large, 0.10), ((3.5, 0.2), 0.05)):
+        _draw(frame, centre, r, RED)
+    rings = (_ring(*small, CircleSize.SMALL), _ring(*large, CircleSize.LARGE))
+    weak = Grouping(PatternKind.PATH, "red", rings, None, 0.16)  # × 0.9 falls under 0.15
+    (kept,) = complete_triples([weak], frame, _thresholds(), CFG.patterns, CAMERA, 0.15)
+    assert kept is weak
+    (done,) = complete_triples([weak], frame, _thresholds(), CFG.patterns, CAMERA, 0.0)
+    assert done.kind is PatternKind.HOME

@@ -136,7 +136,12 @@ def rings_of(
                 out[i] = BlobRejection.CUT_BY_EDGE
             else:
                 out[i] = ring_from_fit(
-                    c.blob, circle.centre_m, circle.radius_m, circle.residual_m, 1.0, config
+                    c.blob,
+                    circle.centre_m,
+                    circle.radius_m,
+                    circle.residual_m,
+                    circle.arc_fraction,  # a cut circle is as sure as the rim it shows
+                    config,
                 )
     return out
 

@@ -147,9 +147,35 @@ def group_metric(
     for a, b in itertools.combinations(rings, 2):  # same sizes at pattern spacing
         if a.size is b.size and near(_dist(a, b)):
             reject((a, b), GroupRejection.SIZES)
-    for c in [c for c in cands if c[1] < detector.min_score]:
-        reject(c[2].rings, GroupRejection.LOW_SCORE)  # clutter that happens to line up
-    return _select([c for c in cands if c[1] >= detector.min_score], rejected)
+    far = _too_far(small, patterns, camera, detector.t_min_area_px / 2)
+    for c in cands:
+        if any(id(r) in far for r in c[2].rings):
+            reject(c[2].rings, GroupRejection.TOO_FAR)
+        elif c[1] < detector.min_score:
+            reject(c[2].rings, GroupRejection.LOW_SCORE)  # clutter that happens to line up
+    kept = [
+        c for c in cands if c[1] >= detector.min_score and not far & {id(r) for r in c[2].rings}
+    ]
+    return _select(kept, rejected)
+
+
+def _too_far(
+    small: list[Ring], patterns: PatternsConfig, camera: CameraModel, least_px: float
+) -> set[int]:
+    """The small rings (ids) so far away that a small circle there would image under
+    `least_px` pixels: segmentation keeps no blob under T, so a blob found there that is big
+    enough is not that circle (clutter, or blur of something larger)."""
+    if not small:
+        return set()
+    t = np.linspace(0.0, math.tau, 16, endpoint=False)
+    r = patterns.small_diameter_m / 2
+    centres = np.array([ring.ground_m for ring in small])
+    rims = centres[:, None, :] + r * np.stack([np.cos(t), np.sin(t)], axis=1)[None]
+    uv = camera.ground_to_pixel(rims.reshape(-1, 2)).uv_px.reshape(rims.shape)
+    x, y = uv[..., 0], uv[..., 1]
+    area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1))
+    area = np.where(np.isfinite(area), area, 0.0)
+    return {id(ring) for ring, a in zip(small, area, strict=True) if a < least_px}
 
 
 def _select(

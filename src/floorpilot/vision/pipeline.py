@@ -378,7 +378,9 @@ def _detect_floorpilot(
         fresh = [x for x in g if not any(x is k for k in known)]
         if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
             lenient = lenient or _coarse_thresholds(thr, config)
-            g = known + complete_triples(fresh, frame, lenient, config.patterns, camera)
+            g = known + complete_triples(
+                fresh, frame, lenient, config.patterns, camera, config.detector.min_score
+            )
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)

@@ -64,6 +64,7 @@ class GroupRejection(StrEnum):
     NOT_IN_LINE = "not_in_line"  # three circles not on one line
     CONFLICT = "conflict"  # shares a circle with a better grouping
     LOW_SCORE = "low_score"  # fits too loosely (below detector.min_score)
+    TOO_FAR = "too_far"  # its small circle would image under half of T there: not a circle
 
 
 @dataclass(frozen=True)

@@ -101,9 +101,11 @@ def complete_triples(
     thr: Thresholds,
     patterns: PatternsConfig,
     camera: CameraModel,
+    min_score: float = 0.0,
 ) -> list[Grouping]:
     """Each whole (not `partial`) path pair whose third circle of a home or destination shows
-    in the frame, as that home or destination; every other grouping as it is."""
+    in the frame, as that home or destination; every other grouping as it is. A completion
+    scoring under `min_score` (`detector.min_score`) is not taken: the pair stays a path."""
     out = []
     r_small, r_large = patterns.small_diameter_m / 2, patterns.large_diameter_m / 2
     for g in groupings:
@@ -123,6 +125,8 @@ def complete_triples(
             middle, end = (large, small) if kind is PatternKind.HOME else (small, large)
             tail, head = sorted((end, third), key=lambda r: math.hypot(*r.ground_m))
             score = float(g.score * _SCORE * min(1.0, third.fit))
+            if score < min_score:
+                continue
             out.append(
                 replace(g, kind=kind, rings=(tail, middle, head), direction=None, score=score)
             )
