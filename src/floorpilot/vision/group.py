@@ -165,10 +165,16 @@ def _too_far(
     """The small rings (ids) so far away that a small circle there would image under
     `least_px` pixels: segmentation keeps no blob under T, so a blob found there that is big
     enough is not that circle (clutter, or blur of something larger)."""
+    r = patterns.small_diameter_m / 2
+    # a floor disc at range d images to about π r² fx fy h / d³ pixels: only rings beyond
+    # 0.7 of the range where that reaches `least_px` need projecting
+    d_least = (math.pi * r * r * camera.fx_px * camera.fy_px * camera.height_m / least_px) ** (
+        1 / 3
+    )
+    small = [ring for ring in small if _range(ring) >= 0.7 * d_least]
     if not small:
         return set()
     t = np.linspace(0.0, math.tau, 16, endpoint=False)
-    r = patterns.small_diameter_m / 2
     centres = np.array([ring.ground_m for ring in small])
     rims = centres[:, None, :] + r * np.stack([np.cos(t), np.sin(t)], axis=1)[None]
     uv = camera.ground_to_pixel(rims.reshape(-1, 2)).uv_px.reshape(rims.shape)
