@@ -100,7 +100,10 @@ class Renderer:
             texel_m=o.texel_m,
         )
         rng = np.random.default_rng(scene_seq)
-        self.light_map = _light_map(site, rng, o)
+        irradiance, glare = _light_map(site, rng, o)
+        self.irradiance_map: F32 = irradiance
+        # None without sun patches: no glare to warp
+        self.glare_map: F32 | None = glare if bool(np.any(glare > 0)) else None
         self.scene: tuple[SceneObject, ...] = build_scene(site, rng, sheets=o.sheets)
         self._vertices = (
             np.vstack([obj.polygon_m for obj in self.scene]) if self.scene else (np.zeros((0, 2)))
@@ -114,14 +117,14 @@ class Renderer:
         self._distort_maps = (
             _distortion_maps(camera, self.sensor.low_size) if camera.has_distortion else None
         )
-        self._has_glare = bool(np.any(self.light_map[..., 1] > 0))
         self._albedo = np.empty((camera.height_px, camera.width_px, 3), np.uint8)
         self._sqrt_albedo = np.empty((camera.height_px, camera.width_px, 3), np.float32)
 
     @property
     def nbytes(self) -> int:
         """Memory held by the renderer's textures and maps."""
-        return self.texture.nbytes + self.light_map.nbytes + self.sensor.nbytes
+        glare = 0 if self.glare_map is None else self.glare_map.nbytes
+        return self.texture.nbytes + self.irradiance_map.nbytes + glare + self.sensor.nbytes
 
     def render(
         self, pose: Pose, pan_rad: float, lux: float, rng: np.random.Generator
@@ -131,14 +134,13 @@ class Renderer:
         h_img_from_world = _homography_img_from_world(cam, pose)
         albedo = self._floor(h_img_from_world)
         self._draw_scene(albedo, cam, pose)
-        light = self._light(h_img_from_world)
-        irr_low: F32 = np.ascontiguousarray(light[..., 0])
+        irr_low = self._light(self.irradiance_map, h_img_from_world)
         sqrt_albedo: F32 = self._sqrt_albedo  # sRGB DN = 255·√(linear albedo), γ = 2
         np.copyto(sqrt_albedo, albedo, casting="unsafe")
-        spec_low = light[..., 1]
-        if self._has_glare and float(spec_low.max()) > 0:  # sun glare: white light added
+        spec_low = None if self.glare_map is None else self._light(self.glare_map, h_img_from_world)
+        if spec_low is not None and float(spec_low.max()) > 0:  # sun glare: white light added
             glare = cv2.resize(
-                np.ascontiguousarray(spec_low) / irr_low,
+                spec_low / irr_low,
                 (cam.width_px, cam.height_px),
                 interpolation=cv2.INTER_LINEAR,
             )
@@ -225,8 +227,10 @@ class Renderer:
             start = end
         return out
 
-    def _light(self, h_img_from_world: F64) -> F32:
-        """The light map as the camera sees it, at the sensor's low resolution (H/4, W/4, 2)."""
+    def _light(self, light_map: F32, h_img_from_world: F64) -> F32:
+        """A light map as the camera sees it, at the sensor's low resolution (H/4, W/4).
+        One channel per map: OpenCV warps single-channel float images several times faster
+        than two-channel ones."""
         t = self.options.light_texel_m
         lw, lh = self.sensor.low_size
         qx, qy = self.camera.width_px / lw, self.camera.height_px / lh
@@ -234,7 +238,7 @@ class Renderer:
         img_from_low = np.array([[qx, 0, (qx - 1) / 2], [0, qy, (qy - 1) / 2], [0, 0, 1.0]])
         m = tex_from_world @ np.linalg.inv(h_img_from_world) @ img_from_low
         return cv2.warpPerspective(
-            self.light_map,
+            light_map,
             m,
             (lw, lh),
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
@@ -379,8 +383,8 @@ def _inset_half_pixel(poly: F64) -> F64:
     return np.column_stack([x + k * ty, y - k * tx])
 
 
-def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> F32:
-    """(H, W, 2) float32 over the site: irradiance factor and specular glare (linear)."""
+def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> tuple[F32, F32]:
+    """Two (H, W) float32 maps over the site: irradiance factor and specular glare (linear)."""
     nx = math.ceil(site.size_m[0] / o.light_texel_m) + 1
     ny = math.ceil(site.size_m[1] / o.light_texel_m) + 1
     small = rng.standard_normal((max(ny // 50, 2), max(nx // 50, 2))).astype(np.float32)
@@ -408,7 +412,7 @@ def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> F32:
         patch = cv2.GaussianBlur(patch, (0, 0), 0.05 / o.light_texel_m)
         irr += rng.uniform(1.5, 3.0) * patch  # direct sun on top of room light
         spec += rng.uniform(0.6, 1.6) * patch  # glare: white light that washes out colour
-    return np.ascontiguousarray(np.dstack([irr, spec]))
+    return np.ascontiguousarray(irr, np.float32), spec
 
 
 Maps = tuple[F32, F32]
