@@ -11,10 +11,12 @@ import pytest
 from floorpilot.config import Distortion, load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import Circle, PatternKind, PatternPose, layout_pattern
+from floorpilot.sim import render
 from floorpilot.sim.optics import LIGHT_CLASSES, LightClass
 from floorpilot.sim.render import Renderer, RenderOptions
 from floorpilot.sim.site import FloorKind, Pose, Route, Site
 from floorpilot.sim.truth import Visibility
+from floorpilot.sim.world import generate_site_seeded
 
 CFG = load_config()
 ROBOT = Pose(1.0, 6.0, 0.0)
@@ -182,3 +184,26 @@ def test_memory_of_a_full_site_renderer_is_bounded():
     site = one_pattern_site(1.5, 0.0, FloorKind.TILES)
     renderer = Renderer(site, CameraModel.from_config(CFG.camera))
     assert renderer.nbytes < 500e6
+
+
+def test_culling_whole_objects_changes_no_pixel(monkeypatch):
+    cfg = load_config(
+        None, {"simulator.seed": 5, "simulator.floor": "harsh", "simulator.routes": 2}
+    )
+    site = generate_site_seeded(cfg)
+    camera = CameraModel.from_config(cfg.camera)
+    renderer = Renderer(site, camera)
+    rng = np.random.default_rng(4)
+    centres = [c.centre_m for r in site.routes for p in r.patterns for c in p.circles]
+    views = []
+    for _ in range(30):  # near, far, crossing the near plane and the image edges
+        x, y = centres[int(rng.integers(len(centres)))]
+        heading = rng.uniform(-math.pi, math.pi)
+        back = rng.uniform(-0.3, 3.0)
+        pose = Pose(x - back * math.cos(heading), y - back * math.sin(heading), heading)
+        views.append((pose, float(rng.uniform(-0.8, 0.8))))
+    culled = [renderer.render(p, pan, 900.0, np.random.default_rng(0)).image for p, pan in views]
+    monkeypatch.setattr(render, "_in_view", lambda centres, *_: np.ones(len(centres), bool))
+    for (pose, pan), image in zip(views, culled, strict=True):
+        drawn_all = renderer.render(pose, pan, 900.0, np.random.default_rng(0)).image
+        assert np.array_equal(image, drawn_all)

@@ -108,8 +108,18 @@ class Renderer:
         self._vertices = (
             np.vstack([obj.polygon_m for obj in self.scene]) if self.scene else (np.zeros((0, 2)))
         )
-        sizes = [len(obj.polygon_m) for obj in self.scene]
-        self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
+        sizes = np.array([len(obj.polygon_m) for obj in self.scene], dtype=np.intp)
+        self._object_of_vertex = np.repeat(np.arange(len(self.scene)), sizes)
+        # A bounding circle per object (world frame) to cull whole objects before projecting.
+        self._centres = np.array(
+            [(obj.polygon_m.min(axis=0) + obj.polygon_m.max(axis=0)) / 2 for obj in self.scene]
+        ).reshape(-1, 2)
+        self._radii = np.array(
+            [
+                float(np.max(np.hypot(*(obj.polygon_m - c).T)))
+                for obj, c in zip(self.scene, self._centres, strict=True)
+            ]
+        )
         self.sensor = PhotometricSensor(
             camera.width_px, camera.height_px, o.photometry, np.random.default_rng(sensor_seq)
         )
@@ -249,32 +259,70 @@ class Renderer:
     def _draw_scene(self, albedo: U8, cam: CameraModel, pose: Pose) -> None:
         if not self.scene:
             return
-        robot_xy = _world_to_robot(self._vertices, pose)
+        h, w = albedo.shape[:2]
         r_cw, t = cam.opencv_pose()
+        # Whole objects out of view are dropped by their bounding circles before any vertex
+        # is projected; the survivors are clipped to the near plane where they cross it.
+        centres = _world_to_robot(self._centres, pose) @ r_cw[:, :2].T + t
+        visible = _in_view(centres, self._radii, cam, w, h)
+        if not np.any(visible):
+            return
+        chosen = np.flatnonzero(visible[self._object_of_vertex])
+        robot_xy = _world_to_robot(self._vertices[chosen], pose)
         depth = robot_xy @ r_cw[2, :2] + t[2]
-        uv = cam.ground_to_pixel(robot_xy).uv_px  # one vectorised projection for all objects
-        # Per-object culling in one pass: bounding boxes and depth ranges by segment.
-        starts = self._starts
+        owner = self._object_of_vertex[chosen]
+        starts = np.flatnonzero(np.diff(owner, prepend=-1))
         in_front = np.minimum.reduceat(depth, starts) > _NEAR_M
         partly = np.maximum.reduceat(depth, starts) > _NEAR_M
-        safe_uv = np.where(np.isfinite(uv), uv, 0.0)
-        lo = np.minimum.reduceat(safe_uv, starts, axis=0)
-        hi = np.maximum.reduceat(safe_uv, starts, axis=0)
-        h, w = albedo.shape[:2]
-        on_screen = (lo[:, 0] < w) & (lo[:, 1] < h) & (hi[:, 0] > -1) & (hi[:, 1] > -1)
-        ends = [*starts[1:], len(depth)]
-        for k in np.flatnonzero(partly & (on_screen | ~in_front)):
-            obj, a0, a1 = self.scene[k], starts[k], ends[k]
-            poly = uv[a0:a1]
-            if not in_front[k]:
-                clipped = _clip_near(robot_xy[a0:a1], depth[a0:a1] - _NEAR_M)
-                if len(clipped) < 3:
+        ends = [*starts[1:].tolist(), len(depth)]
+        objects: list[SceneObject] = []
+        polys: list[F64] = []
+        for i in np.flatnonzero(partly).tolist():
+            a0, a1 = int(starts[i]), ends[i]
+            poly = robot_xy[a0:a1]
+            if not in_front[i]:
+                poly = _clip_near(poly, depth[a0:a1] - _NEAR_M)
+                if len(poly) < 3:
                     continue
-                poly = cam.ground_to_pixel(clipped).uv_px
+            objects.append(self.scene[int(owner[a0])])
+            polys.append(poly)
+        if not polys:
+            return
+        sizes = np.array([len(poly) for poly in polys])
+        first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        uv = cam.ground_to_pixel(np.concatenate(polys)).uv_px  # one projection for all
+        lo = np.minimum.reduceat(uv, first, axis=0)
+        hi = np.maximum.reduceat(uv, first, axis=0)
+        on_screen = (lo[:, 0] < w) & (lo[:, 1] < h) & (hi[:, 0] > -1) & (hi[:, 1] > -1)
+        inset = _half_pixel_inwards(uv, first, sizes)
+        for i in np.flatnonzero(on_screen).tolist():
+            obj, a0 = objects[i], int(first[i])
+            a1 = a0 + int(sizes[i])
             if obj.exact:
-                _fill_coverage(albedo, poly, obj.bgr)
+                _fill_coverage(albedo, uv[a0:a1], inset[a0:a1], lo[i], hi[i], obj.bgr)
             else:  # sheets and clutter: OpenCV's anti-aliased fill (edges ±0.5 px) is plenty
-                _fill_aa(albedo, poly, obj.bgr)
+                _fill_aa(albedo, uv[a0:a1], obj.bgr)
+
+
+def _in_view(centres_cam: F64, radii: F64, cam: CameraModel, w: int, h: int) -> NDArray[np.bool_]:
+    """Objects whose bounding circle (centre in camera coordinates) may reach the image:
+    in front of the near plane and, for a pinhole camera, inside the four planes through the
+    lens and lines two pixels outside the image edges. Conservative: an object dropped here
+    would draw nothing."""
+    x, y, z = centres_cam.T
+    keep = z + radii > _NEAR_M
+    if cam.model != "pinhole":  # the planes are the pinhole's
+        return np.asarray(keep, dtype=np.bool_)
+    margin = 2.0
+    for lim, coord, focal, centre, sign in (
+        (-1 - margin, x, cam.fx_px, cam.cx_px, -1.0),
+        (w + margin, x, cam.fx_px, cam.cx_px, 1.0),
+        (-1 - margin, y, cam.fy_px, cam.cy_px, -1.0),
+        (h + margin, y, cam.fy_px, cam.cy_px, 1.0),
+    ):
+        slope = (lim - centre) / focal  # the plane coord = slope · z
+        keep &= sign * (coord - slope * z) < radii * math.sqrt(1 + slope * slope)
+    return np.asarray(keep, dtype=np.bool_)
 
 
 def _world_to_robot(xy_w: F64, pose: Pose) -> F64:
@@ -339,22 +387,25 @@ def _fill_aa(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
     cv2.fillPoly(albedo, [pts.reshape(-1, 1, 2)], bgr, cv2.LINE_AA, shift)
 
 
-def _fill_coverage(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
-    """Blend a filled polygon into `albedo` with its exact-ish area coverage."""
+def _fill_coverage(
+    albedo: U8, uv: F64, inset: F64, lo: F64, hi: F64, bgr: tuple[int, int, int]
+) -> None:
+    """Blend a filled polygon into `albedo` with its exact-ish area coverage. `inset`: each
+    vertex's move half a (supersampled) pixel inwards (`_half_pixel_inwards`); `lo`, `hi`:
+    the polygon's bounding box."""
     h, w = albedo.shape[:2]
-    lo, hi = uv.min(axis=0), uv.max(axis=0)
     if lo[0] > w or lo[1] > h or hi[0] < -1 or hi[1] < -1 or not np.all(np.isfinite(lo)):
         return
     lo, hi = np.maximum(lo, -(2.0**20)), np.minimum(hi, 2.0**20)
-    u0, v0 = np.floor(lo).astype(int)
-    u1, v1 = np.ceil(hi).astype(int)
+    u0, v0 = (int(c) for c in np.floor(lo))
+    u1, v1 = (int(c) for c in np.ceil(hi))
     u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1 + 1, w), min(v1 + 1, h)
     if u0 >= u1 or v0 >= v1:
         return
     size = max(u1 - u0, v1 - v0)
     shift = 4
     f = 8 if size < 24 else 4 if size < 96 else 2 if size < 320 else 1  # supersampling
-    local = _inset_half_pixel((uv - (u0, v0) + 0.5) * f - 0.5) * (1 << shift)
+    local = ((uv - (u0 - 0.5, v0 - 0.5)) * f - 0.5 + inset) * (1 << shift)
     canvas = np.zeros(((v1 - v0) * f, (u1 - u0) * f), np.uint8)
     cv2.fillPoly(
         canvas, [np.round(local).astype(np.int32).reshape(-1, 1, 2)], 255, cv2.LINE_8, shift
@@ -365,22 +416,28 @@ def _fill_coverage(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
     weight = alpha.astype(np.float32) * np.float32(1 / 255)
     region = albedo[v0:v1, u0:u1]
     ink = np.empty_like(region)
-    ink[:] = bgr
+    ink[:] = np.tile(np.array(bgr, np.uint8), u1 - u0).reshape(u1 - u0, 3)  # row by row: fast
     region[:] = cv2.blendLinear(region, ink, 1 - weight, weight)
 
 
-def _inset_half_pixel(poly: F64) -> F64:
-    """Move every vertex half a pixel inwards: OpenCV fills every pixel from round(x_left) to
-    round(x_right) on a scanline, half a pixel more on each side than pixel centres inside."""
-    prev = np.concatenate([poly[-1:], poly[:-1]])
-    nxt = np.concatenate([poly[1:], poly[:1]])
-    tx, ty = nxt[:, 0] - prev[:, 0], nxt[:, 1] - prev[:, 1]
+def _half_pixel_inwards(uv: F64, starts: NDArray[np.intp], sizes: NDArray[np.intp]) -> F64:
+    """For polygons concatenated in `uv` (`starts`, `sizes`), each vertex's move half a pixel
+    inwards along the normal of its neighbours' chord. OpenCV fills every pixel from
+    round(x_left) to round(x_right) on a scanline, half a pixel more on each side than pixel
+    centres inside; the move does not change under the supersampling's scaling."""
+    n = len(uv)
+    index = np.arange(n)
+    ends = starts + sizes
+    owner = np.repeat(np.arange(len(starts)), sizes)
+    prev = np.where(index == starts[owner], ends[owner] - 1, index - 1)
+    nxt = np.where(index == ends[owner] - 1, starts[owner], index + 1)
+    x, y = uv[:, 0], uv[:, 1]
+    tx, ty = x[nxt] - x[prev], y[nxt] - y[prev]
     length = np.sqrt(tx * tx + ty * ty)
-    length[length == 0] = 1.0
-    x, y = poly[:, 0], poly[:, 1]
-    area2 = float(np.dot(x, nxt[:, 1]) - np.dot(y, nxt[:, 0]))
-    k = (-0.5 if area2 > 0 else 0.5) / length  # (ty, -tx) points outwards for positive area
-    return np.column_stack([x + k * ty, y - k * tx])
+    length[~(length > 0)] = 1.0
+    area2 = np.add.reduceat(x * y[nxt] - y * x[nxt], starts) if n else np.zeros(0)
+    k = np.where(area2 > 0, -0.5, 0.5)[owner] / length  # (ty, -tx) points outwards if area > 0
+    return np.column_stack([k * ty, -k * tx])
 
 
 def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> tuple[F32, F32]:
