@@ -18,7 +18,7 @@ from floorpilot.sim.render import RenderOptions
 
 
 def test_saturation_and_noise_against_light(tmp_path: Path):
-    rows = light_study(load_config(), frames=2, seed=1, options=RenderOptions.ip_camera())
+    rows = light_study(load_config(), frames=8, seed=1, options=RenderOptions.ip_camera())
     for colour in ("red", "green", "blue"):
         by = {r.light: r for r in rows if r.colour == colour}
         sat = [by[c].saturation for c in LightClass]

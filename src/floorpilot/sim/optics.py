@@ -97,9 +97,16 @@ class PhotometricSensor:
     at low resolution), then noise whose standard deviation is a function of the clean value
     (shot noise is variance-stabilised by the square root: σ_out = (c/2)·√(1 + r²/e)),
     looked up per pixel. State: the noise banks and the vignetting map.
+
+    The full-resolution arithmetic is 16-bit fixed point (OpenCV's int16 paths move half the
+    memory of float32 and vectorise better): the frame in 1/32 DN, the gain map scaled to
+    use the int16 range, σ in 1/2ᵏ DN (k as large as fits) and the normals in 1/4096. Each
+    step rounds to nearest, far below the noise itself (σ ≥ 1.6 DN before any blur).
     """
 
     _LOW = 4  # gain maps are built at 1/4 resolution: they are smooth
+    _ONE = 32  # fixed point of the frame: int16 counts per DN (up to 1023 DN, then saturated)
+    _Z_ONE = 4096  # fixed point of the noise bank: counts per σ (up to ±8 σ)
 
     def __init__(
         self, width_px: int, height_px: int, params: CameraPhotometry, rng: np.random.Generator
@@ -108,7 +115,8 @@ class PhotometricSensor:
         self.width_px, self.height_px = width_px, height_px
         # A flat bank of normals: each frame takes a contiguous window at a random offset.
         self._frame_size = height_px * width_px * 3
-        self._bank = rng.standard_normal(2 * self._frame_size, dtype=np.float32)
+        bank = rng.standard_normal(2 * self._frame_size, dtype=np.float32) * self._Z_ONE
+        self._bank = np.clip(np.rint(bank), -32767, 32767).astype(np.int16)
         small = (height_px // 16 + 4, width_px // 16 + 4, 3)
         self._chroma_bank = rng.standard_normal((8, *small), dtype=np.float32)
         self._chroma_bank -= self._chroma_bank.mean(axis=3, keepdims=True)  # colour only
@@ -123,8 +131,9 @@ class PhotometricSensor:
         # Work buffers, reused every frame: allocating (and page-faulting) fresh full-frame
         # float arrays costs as much as the arithmetic itself.
         full = (height_px, width_px, 3)
-        self._buffers: dict[str, F32] = {
-            name: np.empty(full, np.float32) for name in ("gain", "out", "blur", "sigma", "noise")
+        self._buffers: dict[str, NDArray[Any]] = {
+            name: np.empty(full, np.int16)
+            for name in ("albedo", "gain", "out", "blur", "sigma", "noise")
         }
         self._buffers["clean"] = np.empty(full, np.uint8)
 
@@ -156,29 +165,40 @@ class PhotometricSensor:
 
     def capture(
         self,
-        sqrt_albedo: F32,
+        sqrt_albedo: NDArray[Any],
         irradiance_low: F32,
         exposure: Exposure,
         rng: np.random.Generator,
         *,
         blur: tuple[float, int] = (0.0, 0),
     ) -> NDArray[Any]:
-        """`sqrt_albedo`: (H, W, 3) float32 255·√(linear albedo) (the sRGB DN), glare included;
-        `irradiance_low`: (H/4, W/4) float32 relative illuminance; `blur`: (defocus σ px,
-        motion streak px). Returns the sRGB uint8 frame."""
+        """`sqrt_albedo`: (H, W, 3) 255·√(linear albedo) (the sRGB DN), glare included, as
+        uint8 or, where it has fractions or exceeds 255, float32; `irradiance_low`: (H/4, W/4)
+        float32 relative illuminance; `blur`: (defocus σ px, motion streak px). Returns the
+        sRGB uint8 frame."""
         p = self.params
+        b = self._buffers
+        one = self._ONE
         c = self.encode_scale(exposure)
         e_per_albedo = exposure.lux * p.electrons_per_lux * exposure.exposure
-        g_low = cv2.multiply(self.vignette_low, irradiance_low, scale=e_per_albedo)
-        root = cv2.sqrt(g_low)
+        root = cv2.sqrt(cv2.multiply(self.vignette_low, irradiance_low, scale=e_per_albedo))
         gain_low = cv2.merge(
             [root * np.float32(c * math.sqrt(w) / 255.0) for w in self.white_balance]
         )
-        b = self._buffers
-        cv2.resize(
-            gain_low, (self.width_px, self.height_px), dst=b["gain"], interpolation=cv2.INTER_LINEAR
-        )
-        out = cv2.multiply(sqrt_albedo, b["gain"], dst=b["out"])
+        size = (self.width_px, self.height_px)
+        if sqrt_albedo.dtype == np.uint8:  # the usual case: all in int16
+            gain_one = 32767 / max(float(gain_low.max()), 1e-30)  # gain map fills the int16 range
+            gain16 = cv2.resize(
+                np.rint(gain_low * np.float32(gain_one)).astype(np.int16),
+                size,
+                dst=b["gain"],
+                interpolation=cv2.INTER_LINEAR,
+            )
+            np.copyto(b["albedo"], sqrt_albedo)
+            out = cv2.multiply(b["albedo"], gain16, dst=b["out"], scale=one / gain_one)
+        else:
+            gain = cv2.resize(gain_low, size, interpolation=cv2.INTER_LINEAR)
+            out = cv2.multiply(sqrt_albedo, gain, dst=b["out"], scale=one, dtype=cv2.CV_16S)
         defocus, streak = blur
         if defocus > 0:
             out = cv2.GaussianBlur(out, (0, 0), defocus, dst=b["blur"])
@@ -187,29 +207,43 @@ class PhotometricSensor:
         strength = (exposure.gain - 1) / max(p.max_gain - 1, 1e-9)
         if strength > 0:
             out = self._chroma_faults(out, c, strength, rng)
-        clean = cv2.convertScaleAbs(out, dst=b["clean"])
-        sigma = cv2.LUT(clean, self._sigma_table(c), dst=b["sigma"])
+        clean = cv2.convertScaleAbs(out, dst=b["clean"], alpha=1 / one)
+        table, sigma_one = self._sigma_table(c)
+        sigma = cv2.LUT(clean, table, dst=b["sigma"])
         offset = int(rng.integers(0, self._frame_size))
         z = self._bank[offset : offset + self._frame_size].reshape(self.height_px, self.width_px, 3)
-        noise = cv2.multiply(z, sigma, dst=b["noise"])
-        return cv2.add(out, noise, dtype=cv2.CV_8U)  # saturates to 0–255; a new frame
+        noise = cv2.multiply(z, sigma, dst=b["noise"], scale=one / (self._Z_ONE * sigma_one))
+        # out + noise in DN, rounded and saturated to 0–255; a new frame
+        return cv2.addWeighted(out, 1 / one, noise, 1 / one, 0.0, dtype=cv2.CV_8U)
 
-    def _sigma_table(self, c: float) -> F32:
-        """σ of the encoded output for each clean output value (shot + read noise)."""
+    def _sigma_table(self, c: float) -> tuple[NDArray[np.int16], int]:
+        """σ of the encoded output for each clean output value (shot + read noise), in
+        int16 counts, and the counts per DN (a power of two, as large as fits)."""
         v = np.arange(256, dtype=np.float64)
         electrons = np.maximum((v / c) ** 2, 0.25)
         sigma = 0.5 * c * np.sqrt(1 + self.params.read_noise_e**2 / electrons)
-        return sigma.astype(np.float32)
+        one = 2 ** math.floor(math.log2(32767 / float(sigma.max())))
+        return np.rint(sigma * one).astype(np.int16), one
 
-    def _chroma_faults(self, out: F32, c: float, strength: float, rng: np.random.Generator) -> F32:
-        """High gain: chroma suppression (desaturation) and low-frequency colour blotches."""
+    def _chroma_faults(
+        self, out: NDArray[Any], c: float, strength: float, rng: np.random.Generator
+    ) -> NDArray[Any]:
+        """High gain: chroma suppression (desaturation) and low-frequency colour blotches, on
+        the int16 frame (1/32 DN)."""
         p = self.params
         keep = 1 - p.chroma_suppression * strength
         luma = np.array([0.114, 0.587, 0.299], np.float32)  # BGR
         mix = (keep * np.eye(3) + (1 - keep) * np.ones((3, 1)) * luma).astype(np.float32)
-        out = cv2.transform(out, mix)
+        b = self._buffers
+        out = cv2.transform(out, mix, dst=b["blur"] if out is b["out"] else b["out"])
         blot = self._chroma_bank[int(rng.integers(len(self._chroma_bank)))]
         oy, ox = (int(v) for v in rng.integers(0, 4, size=2))
         small = blot[oy : oy + self.height_px // 16, ox : ox + self.width_px // 16]
-        big = cv2.resize(small, (self.width_px, self.height_px), interpolation=cv2.INTER_LINEAR)
-        return cv2.scaleAdd(big, 0.5 * c * p.chroma_noise * strength, out)
+        scale = np.float32(0.5 * c * p.chroma_noise * strength * self._ONE)
+        big = cv2.resize(
+            np.rint(small * scale).astype(np.int16),
+            (self.width_px, self.height_px),
+            dst=b["noise"],  # free until the noise is drawn
+            interpolation=cv2.INTER_LINEAR,
+        )
+        return cv2.add(out, big, dst=out)

@@ -145,8 +145,9 @@ class Renderer:
         albedo = self._floor(h_img_from_world)
         self._draw_scene(albedo, cam, pose)
         irr_low = self._light(self.irradiance_map, h_img_from_world)
-        sqrt_albedo: F32 = self._sqrt_albedo  # sRGB DN = 255·√(linear albedo), γ = 2
-        np.copyto(sqrt_albedo, albedo, casting="unsafe")
+        # sRGB DN = 255·√(linear albedo), γ = 2: the uint8 albedo itself unless glare or lens
+        # distortion make it fractional
+        sqrt_albedo: U8 | F32 = albedo
         spec_low = None if self.glare_map is None else self._light(self.glare_map, h_img_from_world)
         if spec_low is not None and float(spec_low.max()) > 0:  # sun glare: white light added
             glare = cv2.resize(
@@ -155,17 +156,22 @@ class Renderer:
                 interpolation=cv2.INTER_LINEAR,
             )
             glare = glare * np.float32(255.0**2)
+            sqrt_albedo = self._float_albedo(albedo)
             sqrt_albedo = cv2.sqrt(
                 cv2.add(cv2.multiply(sqrt_albedo, sqrt_albedo), cv2.merge([glare, glare, glare]))
             )
         if self._distort_maps is not None:
             full, low = self._distort_maps
             sqrt_albedo = cv2.remap(
-                sqrt_albedo, *full, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+                self._float_albedo(sqrt_albedo),
+                *full,
+                cv2.INTER_LINEAR,
+                borderMode=cv2.BORDER_REPLICATE,
             )
             irr_low = cv2.remap(irr_low, *low, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         lw, lh = self.sensor.low_size
         metered = cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
+        metered = metered.astype(np.float32)
         scene_mean = float(np.mean(cv2.multiply(metered, metered) * irr_low[..., None])) / 255**2
         exposure = self.sensor.expose(scene_mean, lux, rng)
         o = self.options
@@ -182,6 +188,13 @@ class Renderer:
             if decoded is not None:
                 image = decoded
         return RenderedFrame(image, exposure, self.site, self.camera.with_pan(pan_rad), pose, lux)
+
+    def _float_albedo(self, sqrt_albedo: U8 | F32) -> F32:
+        """`sqrt_albedo` as float32 (into a reused buffer where it is uint8)."""
+        if sqrt_albedo.dtype == np.float32:
+            return sqrt_albedo
+        np.copyto(self._sqrt_albedo, sqrt_albedo, casting="unsafe")
+        return self._sqrt_albedo
 
     # ---- floor -------------------------------------------------------------------------------
     def _floor(self, h_img_from_world: F64) -> U8:
