@@ -407,12 +407,14 @@ def _fill_coverage(
     vertex's move half a (supersampled) pixel inwards (`_half_pixel_inwards`); `lo`, `hi`:
     the polygon's bounding box."""
     h, w = albedo.shape[:2]
-    if lo[0] > w or lo[1] > h or hi[0] < -1 or hi[1] < -1 or not np.all(np.isfinite(lo)):
+    lo_u, lo_v, hi_u, hi_v = float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+    if not (math.isfinite(lo_u) and math.isfinite(lo_v)):
         return
-    lo, hi = np.maximum(lo, -(2.0**20)), np.minimum(hi, 2.0**20)
-    u0, v0 = (int(c) for c in np.floor(lo))
-    u1, v1 = (int(c) for c in np.ceil(hi))
-    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1 + 1, w), min(v1 + 1, h)
+    if lo_u > w or lo_v > h or hi_u < -1 or hi_v < -1:
+        return
+    u0, v0 = max(math.floor(lo_u), 0), max(math.floor(lo_v), 0)
+    u1 = min(math.ceil(min(hi_u, 2.0**20)) + 1, w)
+    v1 = min(math.ceil(min(hi_v, 2.0**20)) + 1, h)
     if u0 >= u1 or v0 >= v1:
         return
     size = max(u1 - u0, v1 - v0)
@@ -426,11 +428,12 @@ def _fill_coverage(
     alpha = (
         canvas if f == 1 else cv2.resize(canvas, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA)
     )
-    weight = alpha.astype(np.float32) * np.float32(1 / 255)
+    # region·(255 − α)/255 + ink·α/255 in 8-bit arithmetic (each term rounded: ±1 DN at most)
     region = albedo[v0:v1, u0:u1]
-    ink = np.empty_like(region)
-    ink[:] = np.tile(np.array(bgr, np.uint8), u1 - u0).reshape(u1 - u0, 3)  # row by row: fast
-    region[:] = cv2.blendLinear(region, ink, 1 - weight, weight)
+    alpha3 = cv2.cvtColor(alpha, cv2.COLOR_GRAY2BGR)
+    kept = cv2.multiply(region, cv2.bitwise_not(alpha3), scale=1 / 255)
+    ink = cv2.multiply(alpha3, (*bgr, 0), scale=1 / 255)
+    cv2.add(kept, ink, dst=region)
 
 
 def _half_pixel_inwards(uv: F64, starts: NDArray[np.intp], sizes: NDArray[np.intp]) -> F64:
