@@ -172,7 +172,9 @@ class Renderer:
         lw, lh = self.sensor.low_size
         metered = cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
         metered = metered.astype(np.float32)
-        scene_mean = float(np.mean(cv2.multiply(metered, metered) * irr_low[..., None])) / 255**2
+        squares = cv2.multiply(metered, metered).reshape(-1, 3)
+        weighted = float((irr_low.reshape(1, -1) @ squares).sum())  # Σ albedo · irradiance
+        scene_mean = weighted / (squares.size * 255**2)
         exposure = self.sensor.expose(scene_mean, lux, rng)
         o = self.options
         image = self.sensor.capture(
@@ -203,36 +205,43 @@ class Renderer:
         world_from_img = np.asarray(np.linalg.inv(h_img_from_world), dtype=np.float64)
         tex = self.texture
         levels = _row_levels(world_from_img, cam, tex.texel_m, len(tex.levels))
+        # One band of rows per mip level; the bands' matrices are built all at once.
+        starts = np.concatenate([[0], np.flatnonzero(np.diff(levels)) + 1])
+        ends = np.append(starts[1:], h)
+        band_levels = levels[starts]
+        k = len(starts)
+        scale = 1.0 / (tex.texel_m * 2.0**band_levels)
+        tex_from_world = np.zeros((k, 3, 3))
+        tex_from_world[:, 0, 0] = tex_from_world[:, 1, 1] = scale
+        tex_from_world[:, :2, 2] = -0.5
+        tex_from_world[:, 2, 2] = 1.0
+        shift = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
+        shift[:, 1, 2] = starts
+        tex_from_band = tex_from_world @ world_from_img @ shift
+        corners = np.zeros((k, 4, 3))
+        corners[:, :, 0] = (-0.5, w - 0.5, -0.5, w - 0.5)
+        corners[:, :2, 1] = -0.5
+        corners[:, 2:, 1] = (ends - starts - 0.5)[:, None]
+        corners[:, :, 2] = 1.0
+        hom = corners @ tex_from_band.transpose(0, 2, 1)
+        xy = hom[:, :, :2] / hom[:, :, 2:3]
+        sizes = np.array([tex.levels[level].shape[0] for level in range(len(tex.levels))])
+        n = sizes[band_levels][:, None]
+        offset = np.floor(xy.min(axis=1) / n) * n
+        span = xy.max(axis=1) - offset
+        tiles = np.array(tex.tiles)[band_levels][:, None]
+        fits = np.all(span < tiles * n - 2, axis=1)
+        move = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
+        move[:, :2, 2] = -offset
+        tex_from_tile = move @ tex_from_band
         out = self._albedo  # reused every frame (see PhotometricSensor's buffers)
-        start = 0
-        for end in [*(np.flatnonzero(np.diff(levels)) + 1).tolist(), h]:
-            level = int(levels[start])
-            scale = 1.0 / (tex.texel_m * 2**level)
-            shift = np.array([[1, 0, 0], [0, 1, start], [0, 0, 1.0]])
-            tex_from_band = (
-                np.array([[scale, 0, -0.5], [0, scale, -0.5], [0, 0, 1.0]]) @ world_from_img @ shift
-            )
-            n = tex.levels[level].shape[0]
-            corners = (
-                np.array(
-                    [
-                        [-0.5, -0.5, 1],
-                        [w - 0.5, -0.5, 1],
-                        [-0.5, end - start - 0.5, 1],
-                        [w - 0.5, end - start - 0.5, 1],
-                    ]
-                )
-                @ tex_from_band.T
-            )
-            xy = corners[:, :2] / corners[:, 2:3]
-            offset = np.floor(xy.min(axis=0) / n) * n
-            span = xy.max(axis=0) - offset
-            flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-            if np.all(span < tex.tiles[level] * n - 2):
-                m = np.array([[1, 0, -offset[0]], [0, 1, -offset[1]], [0, 0, 1.0]]) @ tex_from_band
+        flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
+        for i in range(k):
+            level, start, end = int(band_levels[i]), int(starts[i]), int(ends[i])
+            if fits[i]:  # inside the tiled copy: no wrap-around sampling
                 cv2.warpPerspective(
                     tex.tiled[level],
-                    m,
+                    tex_from_tile[i],
                     (w, end - start),
                     dst=out[start:end],
                     flags=flags,
@@ -241,13 +250,12 @@ class Renderer:
             else:
                 cv2.warpPerspective(
                     tex.levels[level],
-                    tex_from_band,
+                    tex_from_band[i],
                     (w, end - start),
                     dst=out[start:end],
                     flags=flags,
                     borderMode=cv2.BORDER_WRAP,
                 )
-            start = end
         return out
 
     def _light(self, light_map: F32, h_img_from_world: F64) -> F32:
@@ -358,17 +366,17 @@ def _homography_img_from_world(cam: CameraModel, pose: Pose) -> F64:
 def _row_levels(
     world_from_img: F64, cam: CameraModel, texel_m: float, n_levels: int
 ) -> NDArray[np.int64]:
-    """Mip level per image row from the floor footprint of one pixel (geometric mean)."""
-    v = np.arange(cam.height_px, dtype=np.float64)
-    u = np.full_like(v, cam.cx_px)
-
-    def floor_at(du: float, dv: float) -> F64:
-        p = np.column_stack([u + du, v + dv, np.ones_like(v)]) @ world_from_img.T
-        return p[:, :2] / p[:, 2:3]
-
-    base = floor_at(0, 0)
-    fu = np.linalg.norm(floor_at(1, 0) - base, axis=1)
-    fv = np.linalg.norm(floor_at(0, 1) - base, axis=1)
+    """Mip level per image row from the floor footprint of one pixel (geometric mean of the
+    floor steps to the next column and the next row, at the centre column)."""
+    m = world_from_img
+    v = np.arange(cam.height_px + 1, dtype=np.float64)
+    u = cam.cx_px
+    hx, hy, hz = (m[i, 0] * u + m[i, 1] * v + m[i, 2] for i in range(3))
+    x, y = hx / hz, hy / hz  # the floor under (u, v) for v = 0 … H
+    xr = (hx[:-1] + m[0, 0]) / (hz[:-1] + m[2, 0])  # … and under (u + 1, v)
+    yr = (hy[:-1] + m[1, 0]) / (hz[:-1] + m[2, 0])
+    fu = np.hypot(xr - x[:-1], yr - y[:-1])
+    fv = np.hypot(np.diff(x), np.diff(y))
     footprint = np.sqrt(fu * fv) / texel_m
     with np.errstate(divide="ignore", invalid="ignore"):
         level = np.floor(np.log2(np.maximum(footprint, 1e-9)) + 0.5)
