@@ -122,6 +122,7 @@ class PhotometricSensor:
         self._chroma_bank -= self._chroma_bank.mean(axis=3, keepdims=True)  # colour only
         cast = 1 + params.white_balance_error * rng.standard_normal(3)
         self.white_balance = (cast / cast.mean()).astype(np.float32)  # BGR gains, mean 1
+        self._sigma_cache: tuple[float, NDArray[np.int16], int] | None = None
         lw, lh = width_px // self._LOW, height_px // self._LOW
         yy, xx = np.mgrid[0:lh, 0:lw].astype(np.float32)
         r2 = ((xx - (lw - 1) / 2) ** 2 + (yy - (lh - 1) / 2) ** 2) / (
@@ -200,15 +201,18 @@ class PhotometricSensor:
             gain = cv2.resize(gain_low, size, interpolation=cv2.INTER_LINEAR)
             out = cv2.multiply(sqrt_albedo, gain, dst=b["out"], scale=one, dtype=cv2.CV_16S)
         defocus, streak = blur
-        if defocus > 0:
-            out = cv2.GaussianBlur(out, (0, 0), defocus, dst=b["blur"])
+        if defocus > 0:  # the kernel reaches 3 σ (OpenCV's default for float is 4 σ)
+            k = 2 * math.ceil(3 * defocus) + 1
+            out = cv2.GaussianBlur(out, (k, k), defocus, dst=b["blur"])
         if streak >= 2:
             out = cv2.blur(out, (streak, 1), dst=b["out"] if out is b["blur"] else b["blur"])
         strength = (exposure.gain - 1) / max(p.max_gain - 1, 1e-9)
         if strength > 0:
             out = self._chroma_faults(out, c, strength, rng)
         clean = cv2.convertScaleAbs(out, dst=b["clean"], alpha=1 / one)
-        table, sigma_one = self._sigma_table(c)
+        if self._sigma_cache is None or self._sigma_cache[0] != c:  # c repeats at gain 1
+            self._sigma_cache = (c, *self._sigma_table(c))
+        _, table, sigma_one = self._sigma_cache
         sigma = cv2.LUT(clean, table, dst=b["sigma"])
         offset = int(rng.integers(0, self._frame_size))
         z = self._bank[offset : offset + self._frame_size].reshape(self.height_px, self.width_px, 3)
@@ -239,9 +243,9 @@ class PhotometricSensor:
         blot = self._chroma_bank[int(rng.integers(len(self._chroma_bank)))]
         oy, ox = (int(v) for v in rng.integers(0, 4, size=2))
         small = blot[oy : oy + self.height_px // 16, ox : ox + self.width_px // 16]
-        scale = np.float32(0.5 * c * p.chroma_noise * strength * self._ONE)
+        scale = 0.5 * c * p.chroma_noise * strength * self._ONE
         big = cv2.resize(
-            np.rint(small * scale).astype(np.int16),
+            cv2.multiply(small, scale, dtype=cv2.CV_16S),  # rounded
             (self.width_px, self.height_px),
             dst=b["noise"],  # free until the noise is drawn
             interpolation=cv2.INTER_LINEAR,
