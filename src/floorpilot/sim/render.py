@@ -150,15 +150,15 @@ class Renderer:
         sqrt_albedo: U8 | F32 = albedo
         spec_low = None if self.glare_map is None else self._light(self.glare_map, h_img_from_world)
         if spec_low is not None and float(spec_low.max()) > 0:  # sun glare: white light added
-            glare = cv2.resize(
-                spec_low / irr_low,
+            glare = cv2.resize(  # in (sRGB DN)², like the square of the albedo
+                spec_low / irr_low * np.float32(255.0**2),
                 (cam.width_px, cam.height_px),
                 interpolation=cv2.INTER_LINEAR,
             )
-            glare = glare * np.float32(255.0**2)
-            sqrt_albedo = self._float_albedo(albedo)
-            sqrt_albedo = cv2.sqrt(
-                cv2.add(cv2.multiply(sqrt_albedo, sqrt_albedo), cv2.merge([glare, glare, glare]))
+            amplitude = cv2.sqrt(glare)
+            # √(albedo² + glare) per channel
+            sqrt_albedo = cv2.magnitude(
+                self._float_albedo(albedo), cv2.merge([amplitude, amplitude, amplitude])
             )
         if self._distort_maps is not None:
             full, low = self._distort_maps
