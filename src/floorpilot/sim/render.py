@@ -143,7 +143,7 @@ class Renderer:
         cam = self._undistorted.with_pan(pan_rad)
         h_img_from_world = _homography_img_from_world(cam, pose)
         albedo = self._floor(h_img_from_world)
-        self._draw_scene(albedo, cam, pose)
+        self._draw_scene(albedo, cam, pose, h_img_from_world)
         irr_low = self._light(self.irradiance_map, h_img_from_world)
         # sRGB DN = 255·√(linear albedo), γ = 2: the uint8 albedo itself unless glare or lens
         # distortion make it fractional
@@ -277,7 +277,7 @@ class Renderer:
         )
 
     # ---- scene objects -------------------------------------------------------------------------
-    def _draw_scene(self, albedo: U8, cam: CameraModel, pose: Pose) -> None:
+    def _draw_scene(self, albedo: U8, cam: CameraModel, pose: Pose, h_img_from_world: F64) -> None:
         if not self.scene:
             return
         h, w = albedo.shape[:2]
@@ -289,8 +289,9 @@ class Renderer:
         if not np.any(visible):
             return
         chosen = np.flatnonzero(visible[self._object_of_vertex])
-        robot_xy = _world_to_robot(self._vertices[chosen], pose)
-        depth = robot_xy @ r_cw[2, :2] + t[2]
+        world_xy = self._vertices[chosen]
+        # the homography's last row is the depth (the camera matrix's last row is 0, 0, 1)
+        depth = world_xy @ h_img_from_world[2, :2] + h_img_from_world[2, 2]
         owner = self._object_of_vertex[chosen]
         starts = np.flatnonzero(np.diff(owner, prepend=-1))
         in_front = np.minimum.reduceat(depth, starts) > _NEAR_M
@@ -300,7 +301,7 @@ class Renderer:
         polys: list[F64] = []
         for i in np.flatnonzero(partly).tolist():
             a0, a1 = int(starts[i]), ends[i]
-            poly = robot_xy[a0:a1]
+            poly = world_xy[a0:a1]
             if not in_front[i]:
                 poly = _clip_near(poly, depth[a0:a1] - _NEAR_M)
                 if len(poly) < 3:
@@ -311,7 +312,12 @@ class Renderer:
             return
         sizes = np.array([len(poly) for poly in polys])
         first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-        uv = cam.ground_to_pixel(np.concatenate(polys)).uv_px  # one projection for all
+        points = np.concatenate(polys)
+        if cam.model == "pinhole":  # one projection for all, the floor's homography
+            hom = points @ h_img_from_world[:, :2].T + h_img_from_world[:, 2]
+            uv = hom[:, :2] / hom[:, 2:]
+        else:
+            uv = cam.ground_to_pixel(_world_to_robot(points, pose)).uv_px
         lo = np.minimum.reduceat(uv, first, axis=0)
         hi = np.maximum.reduceat(uv, first, axis=0)
         on_screen = (lo[:, 0] < w) & (lo[:, 1] < h) & (hi[:, 0] > -1) & (hi[:, 1] > -1)
@@ -385,8 +391,8 @@ def _row_levels(
 
 
 def _clip_near(poly_r: F64, depth: F64) -> F64:
-    """Clip a floor polygon to the vertices of positive `depth` (Sutherland–Hodgman, one
-    plane): the part in front of the camera's near plane."""
+    """Clip a floor polygon (any frame) to the vertices of positive `depth`
+    (Sutherland–Hodgman, one plane): the part in front of the camera's near plane."""
     out: list[F64] = []
     n = len(poly_r)
     for i in range(n):
