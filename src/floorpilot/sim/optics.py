@@ -122,7 +122,8 @@ class PhotometricSensor:
         self._chroma_bank -= self._chroma_bank.mean(axis=3, keepdims=True)  # colour only
         cast = 1 + params.white_balance_error * rng.standard_normal(3)
         self.white_balance = (cast / cast.mean()).astype(np.float32)  # BGR gains, mean 1
-        self._sigma_cache: tuple[float, NDArray[np.int16], int] | None = None
+        # σ tables by encode scale: at gain 1 and at the gain limit the scale repeats
+        self._sigma_tables: dict[float, tuple[NDArray[np.int16], int]] = {}
         lw, lh = width_px // self._LOW, height_px // self._LOW
         yy, xx = np.mgrid[0:lh, 0:lw].astype(np.float32)
         r2 = ((xx - (lw - 1) / 2) ** 2 + (yy - (lh - 1) / 2) ** 2) / (
@@ -210,9 +211,11 @@ class PhotometricSensor:
         if strength > 0:
             out = self._chroma_faults(out, c, strength, rng)
         clean = cv2.convertScaleAbs(out, dst=b["clean"], alpha=1 / one)
-        if self._sigma_cache is None or self._sigma_cache[0] != c:  # c repeats at gain 1
-            self._sigma_cache = (c, *self._sigma_table(c))
-        _, table, sigma_one = self._sigma_cache
+        if c not in self._sigma_tables:
+            if len(self._sigma_tables) >= 8:
+                self._sigma_tables.clear()
+            self._sigma_tables[c] = self._sigma_table(c)
+        table, sigma_one = self._sigma_tables[c]
         sigma = cv2.LUT(clean, table, dst=b["sigma"])
         offset = int(rng.integers(0, self._frame_size))
         z = self._bank[offset : offset + self._frame_size].reshape(self.height_px, self.width_px, 3)
