@@ -109,7 +109,10 @@ class Renderer:
             np.vstack([obj.polygon_m for obj in self.scene]) if self.scene else (np.zeros((0, 2)))
         )
         sizes = np.array([len(obj.polygon_m) for obj in self.scene], dtype=np.intp)
-        self._object_of_vertex = np.repeat(np.arange(len(self.scene)), sizes)
+        self._sizes = sizes
+        self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
+        # each vertex's index step to the previous and the next vertex of its polygon
+        self._to_prev, self._to_next = _cyclic_steps(self._starts, sizes)
         # A bounding circle per object (world frame) to cull whole objects before projecting.
         self._centres = np.array(
             [(obj.polygon_m.min(axis=0) + obj.polygon_m.max(axis=0)) / 2 for obj in self.scene]
@@ -124,6 +127,12 @@ class Renderer:
             camera.width_px, camera.height_px, o.photometry, np.random.default_rng(sensor_seq)
         )
         self._undistorted = replace(camera, distortion=(0.0,) * 5)
+        self._cam_from_pixel = np.linalg.inv(camera.camera_matrix)
+        self._view_planes = (
+            _view_planes(camera, camera.width_px, camera.height_px)
+            if camera.model == "pinhole"
+            else None
+        )
         self._distort_maps = (
             _distortion_maps(camera, self.sensor.low_size) if camera.has_distortion else None
         )
@@ -281,38 +290,41 @@ class Renderer:
         if not self.scene:
             return
         h, w = albedo.shape[:2]
-        r_cw, t = cam.opencv_pose()
         # Whole objects out of view are dropped by their bounding circles before any vertex
         # is projected; the survivors are clipped to the near plane where they cross it.
-        centres = _world_to_robot(self._centres, pose) @ r_cw[:, :2].T + t
-        visible = _in_view(centres, self._radii, cam, w, h)
-        if not np.any(visible):
+        cam_from_world = self._cam_from_pixel @ h_img_from_world  # floor (x, y, 1) → camera
+        centres = self._centres @ cam_from_world[:, :2].T + cam_from_world[:, 2]
+        visible = np.flatnonzero(_in_view(centres, self._radii, self._view_planes))
+        if len(visible) == 0:
             return
-        chosen = np.flatnonzero(visible[self._object_of_vertex])
+        counts = self._sizes[visible]
+        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        chosen = np.arange(int(counts.sum())) + np.repeat(self._starts[visible] - first, counts)
         world_xy = self._vertices[chosen]
         # the homography's last row is the depth (the camera matrix's last row is 0, 0, 1)
         depth = world_xy @ h_img_from_world[2, :2] + h_img_from_world[2, 2]
-        owner = self._object_of_vertex[chosen]
-        starts = np.flatnonzero(np.diff(owner, prepend=-1))
-        in_front = np.minimum.reduceat(depth, starts) > _NEAR_M
-        partly = np.maximum.reduceat(depth, starts) > _NEAR_M
-        ends = [*starts[1:].tolist(), len(depth)]
-        objects: list[SceneObject] = []
-        polys: list[F64] = []
-        for i in np.flatnonzero(partly).tolist():
-            a0, a1 = int(starts[i]), ends[i]
-            poly = world_xy[a0:a1]
-            if not in_front[i]:
-                poly = _clip_near(poly, depth[a0:a1] - _NEAR_M)
-                if len(poly) < 3:
-                    continue
-            objects.append(self.scene[int(owner[a0])])
-            polys.append(poly)
-        if not polys:
-            return
-        sizes = np.array([len(poly) for poly in polys])
-        first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-        points = np.concatenate(polys)
+        in_front = np.minimum.reduceat(depth, first) > _NEAR_M
+        if np.all(in_front):  # the usual case: no polygon crosses the near plane
+            drawn, points, sizes = visible.tolist(), world_xy, counts
+            to_prev, to_next = self._to_prev[chosen], self._to_next[chosen]
+        else:
+            partly = np.maximum.reduceat(depth, first) > _NEAR_M
+            drawn, polys = [], []
+            for i in np.flatnonzero(partly).tolist():
+                a0, a1 = int(first[i]), int(first[i] + counts[i])
+                poly = world_xy[a0:a1]
+                if not in_front[i]:
+                    poly = _clip_near(poly, depth[a0:a1] - _NEAR_M)
+                    if len(poly) < 3:
+                        continue
+                drawn.append(int(visible[i]))
+                polys.append(poly)
+            if not polys:
+                return
+            points = np.concatenate(polys)
+            sizes = np.array([len(poly) for poly in polys])
+            first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+            to_prev, to_next = _cyclic_steps(first, sizes)
         if cam.model == "pinhole":  # one projection for all, the floor's homography
             hom = points @ h_img_from_world[:, :2].T + h_img_from_world[:, 2]
             uv = hom[:, :2] / hom[:, 2:]
@@ -321,9 +333,9 @@ class Renderer:
         lo = np.minimum.reduceat(uv, first, axis=0)
         hi = np.maximum.reduceat(uv, first, axis=0)
         on_screen = (lo[:, 0] < w) & (lo[:, 1] < h) & (hi[:, 0] > -1) & (hi[:, 1] > -1)
-        inset = _half_pixel_inwards(uv, first, sizes)
+        inset = _half_pixel_inwards(uv, to_prev, to_next, first, sizes)
         for i in np.flatnonzero(on_screen).tolist():
-            obj, a0 = objects[i], int(first[i])
+            obj, a0 = self.scene[drawn[i]], int(first[i])
             a1 = a0 + int(sizes[i])
             if obj.exact:
                 _fill_coverage(albedo, uv[a0:a1], inset[a0:a1], lo[i], hi[i], obj.bgr)
@@ -331,24 +343,31 @@ class Renderer:
                 _fill_aa(albedo, uv[a0:a1], obj.bgr)
 
 
-def _in_view(centres_cam: F64, radii: F64, cam: CameraModel, w: int, h: int) -> NDArray[np.bool_]:
-    """Objects whose bounding circle (centre in camera coordinates) may reach the image:
-    in front of the near plane and, for a pinhole camera, inside the four planes through the
-    lens and lines two pixels outside the image edges. Conservative: an object dropped here
-    would draw nothing."""
-    x, y, z = centres_cam.T
-    keep = z + radii > _NEAR_M
-    if cam.model != "pinhole":  # the planes are the pinhole's
-        return np.asarray(keep, dtype=np.bool_)
+def _view_planes(cam: CameraModel, w: int, h: int) -> F64:
+    """(4, 3) unit normals, in camera coordinates, of the planes through the lens and lines
+    two pixels outside the image edges, pointing out of the view."""
     margin = 2.0
-    for lim, coord, focal, centre, sign in (
-        (-1 - margin, x, cam.fx_px, cam.cx_px, -1.0),
-        (w + margin, x, cam.fx_px, cam.cx_px, 1.0),
-        (-1 - margin, y, cam.fy_px, cam.cy_px, -1.0),
-        (h + margin, y, cam.fy_px, cam.cy_px, 1.0),
+    planes = []
+    for lim, axis, focal, centre, sign in (
+        (-1 - margin, 0, cam.fx_px, cam.cx_px, -1.0),
+        (w + margin, 0, cam.fx_px, cam.cx_px, 1.0),
+        (-1 - margin, 1, cam.fy_px, cam.cy_px, -1.0),
+        (h + margin, 1, cam.fy_px, cam.cy_px, 1.0),
     ):
-        slope = (lim - centre) / focal  # the plane coord = slope · z
-        keep &= sign * (coord - slope * z) < radii * math.sqrt(1 + slope * slope)
+        slope = (lim - centre) / focal  # on the plane, coordinate `axis` = slope · z
+        normal = np.zeros(3)
+        normal[axis], normal[2] = sign, -sign * slope
+        planes.append(normal / math.sqrt(1 + slope * slope))
+    return np.array(planes)
+
+
+def _in_view(centres_cam: F64, radii: F64, planes: F64 | None) -> NDArray[np.bool_]:
+    """Objects whose bounding circle (centre in camera coordinates) may reach the image:
+    in front of the near plane and, for a pinhole camera, inside the four `_view_planes`.
+    Conservative: an object dropped here would draw nothing."""
+    keep = centres_cam[:, 2] + radii > _NEAR_M
+    if planes is not None:
+        keep &= np.all(centres_cam @ planes.T < radii[:, None], axis=1)
     return np.asarray(keep, dtype=np.bool_)
 
 
@@ -450,23 +469,40 @@ def _fill_coverage(
     cv2.add(kept, ink, dst=region)
 
 
-def _half_pixel_inwards(uv: F64, starts: NDArray[np.intp], sizes: NDArray[np.intp]) -> F64:
-    """For polygons concatenated in `uv` (`starts`, `sizes`), each vertex's move half a pixel
-    inwards along the normal of its neighbours' chord. OpenCV fills every pixel from
-    round(x_left) to round(x_right) on a scanline, half a pixel more on each side than pixel
-    centres inside; the move does not change under the supersampling's scaling."""
-    n = len(uv)
-    index = np.arange(n)
-    ends = starts + sizes
-    owner = np.repeat(np.arange(len(starts)), sizes)
-    prev = np.where(index == starts[owner], ends[owner] - 1, index - 1)
-    nxt = np.where(index == ends[owner] - 1, starts[owner], index + 1)
+def _cyclic_steps(
+    starts: NDArray[np.intp], sizes: NDArray[np.intp]
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """For polygons concatenated at `starts` with `sizes`: each vertex's index step to the
+    previous and to the next vertex of its polygon."""
+    index = np.arange(int(sizes.sum()))
+    start_of = np.repeat(starts, sizes)
+    end_of = start_of + np.repeat(sizes, sizes) - 1
+    to_prev = np.where(index == start_of, end_of - index, -1)
+    to_next = np.where(index == end_of, start_of - index, 1)
+    return to_prev.astype(np.intp), to_next.astype(np.intp)
+
+
+def _half_pixel_inwards(
+    uv: F64,
+    to_prev: NDArray[np.intp],
+    to_next: NDArray[np.intp],
+    starts: NDArray[np.intp],
+    sizes: NDArray[np.intp],
+) -> F64:
+    """For polygons concatenated in `uv` (`starts`, `sizes`; `_cyclic_steps` to each vertex's
+    neighbours), each vertex's move half a pixel inwards along the normal of its neighbours'
+    chord. OpenCV fills every pixel from round(x_left) to round(x_right) on a scanline, half
+    a pixel more on each side than pixel centres inside; the move does not change under the
+    supersampling's scaling."""
+    index = np.arange(len(uv))
+    prev, nxt = index + to_prev, index + to_next
     x, y = uv[:, 0], uv[:, 1]
     tx, ty = x[nxt] - x[prev], y[nxt] - y[prev]
     length = np.sqrt(tx * tx + ty * ty)
     length[~(length > 0)] = 1.0
-    area2 = np.add.reduceat(x * y[nxt] - y * x[nxt], starts) if n else np.zeros(0)
-    k = np.where(area2 > 0, -0.5, 0.5)[owner] / length  # (ty, -tx) points outwards if area > 0
+    area2 = np.add.reduceat(x * y[nxt] - y * x[nxt], starts) if len(uv) else np.zeros(0)
+    outwards = np.repeat(np.where(area2 > 0, -0.5, 0.5), sizes)  # (ty, -tx) if area > 0
+    k = outwards / length
     return np.column_stack([k * ty, -k * tx])
 
 
