@@ -4,9 +4,10 @@ Geometry goes through the same `CameraModel` as the vision code, so pixels are e
 
 * the floor texture is sampled through the image→floor homography from a mip pyramid, one
   band of rows per level, so far floor does not shimmer;
-* printed sheets, pattern circles and clutter are polygons on the floor, projected with
-  `CameraModel.ground_to_pixel` and filled with area coverage (supersampled per object), so
-  circles are anti-aliased at every range;
+* printed sheets, pattern circles and clutter are polygons on the floor, projected with the
+  same homography (`CameraModel.ground_to_pixel` for the paper camera model); circles are
+  filled with area coverage (supersampled per object), so they are anti-aliased at every
+  range, sheets and clutter with OpenCV's anti-aliased fill;
 * a low-resolution light map adds large-scale irradiance variation, soft shadows and sun
   patches with specular glare; `optics.PhotometricSensor` then exposes, adds noise and colour
   faults; lens distortion, defocus, motion blur and JPEG are optional.
