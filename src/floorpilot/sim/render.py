@@ -181,8 +181,7 @@ class Renderer:
             irr_low = cv2.remap(irr_low, *low, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         lw, lh = self.sensor.low_size
         metered = cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
-        metered = metered.astype(np.float32)
-        squares = cv2.multiply(metered, metered).reshape(-1, 3)
+        squares = np.square(metered, dtype=np.float32).reshape(-1, 3)
         weighted = float((irr_low.reshape(1, -1) @ squares).sum())  # Σ albedo · irradiance
         scene_mean = weighted / (squares.size * 255**2)
         exposure = self.sensor.expose(scene_mean, lux, rng)
