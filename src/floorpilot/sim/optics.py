@@ -184,21 +184,19 @@ class PhotometricSensor:
         c = self.encode_scale(exposure)
         e_per_albedo = exposure.lux * p.electrons_per_lux * exposure.exposure
         root = cv2.sqrt(cv2.multiply(self.vignette_low, irradiance_low, scale=e_per_albedo))
-        gain_low = cv2.merge(
-            [root * np.float32(c * math.sqrt(w) / 255.0) for w in self.white_balance]
-        )
+        per_channel = [c * math.sqrt(w) / 255.0 for w in self.white_balance.tolist()]  # BGR
         size = (self.width_px, self.height_px)
         if sqrt_albedo.dtype == np.uint8:  # the usual case: all in int16
-            gain_one = 32767 / max(float(gain_low.max()), 1e-30)  # gain map fills the int16 range
-            gain16 = cv2.resize(
-                np.rint(gain_low * np.float32(gain_one)).astype(np.int16),
-                size,
-                dst=b["gain"],
-                interpolation=cv2.INTER_LINEAR,
+            # the gain map in int16 counts, scaled to fill the int16 range
+            gain_one = 32767 / max(float(root.max()) * max(per_channel), 1e-30)
+            gain_low = cv2.merge(
+                [cv2.multiply(root, k * gain_one, dtype=cv2.CV_16S) for k in per_channel]
             )
+            gain16 = cv2.resize(gain_low, size, dst=b["gain"], interpolation=cv2.INTER_LINEAR)
             np.copyto(b["albedo"], sqrt_albedo)
             out = cv2.multiply(b["albedo"], gain16, dst=b["out"], scale=one / gain_one)
         else:
+            gain_low = cv2.merge([root * np.float32(k) for k in per_channel])
             gain = cv2.resize(gain_low, size, interpolation=cv2.INTER_LINEAR)
             out = cv2.multiply(sqrt_albedo, gain, dst=b["out"], scale=one, dtype=cv2.CV_16S)
         defocus, streak = blur
