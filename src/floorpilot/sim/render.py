@@ -4,9 +4,10 @@ Geometry goes through the same `CameraModel` as the vision code, so pixels are e
 
 * the floor texture is sampled through the image→floor homography from a mip pyramid, one
   band of rows per level, so far floor does not shimmer;
-* printed sheets, pattern circles and clutter are polygons on the floor, projected with
-  `CameraModel.ground_to_pixel` and filled with area coverage (supersampled per object), so
-  circles are anti-aliased at every range;
+* printed sheets, pattern circles and clutter are polygons on the floor, projected with the
+  same homography (`CameraModel.ground_to_pixel` for the paper camera model); circles are
+  filled with area coverage (supersampled per object), so they are anti-aliased at every
+  range, sheets and clutter with OpenCV's anti-aliased fill;
 * a low-resolution light map adds large-scale irradiance variation, soft shadows and sun
   patches with specular glare; `optics.PhotometricSensor` then exposes, adds noise and colour
   faults; lens distortion, defocus, motion blur and JPEG are optional.
@@ -100,28 +101,50 @@ class Renderer:
             texel_m=o.texel_m,
         )
         rng = np.random.default_rng(scene_seq)
-        self.light_map = _light_map(site, rng, o)
+        irradiance, glare = _light_map(site, rng, o)
+        self.irradiance_map: F32 = irradiance
+        # None without sun patches: no glare to warp
+        self.glare_map: F32 | None = glare if bool(np.any(glare > 0)) else None
         self.scene: tuple[SceneObject, ...] = build_scene(site, rng, sheets=o.sheets)
         self._vertices = (
             np.vstack([obj.polygon_m for obj in self.scene]) if self.scene else (np.zeros((0, 2)))
         )
-        sizes = [len(obj.polygon_m) for obj in self.scene]
+        sizes = np.array([len(obj.polygon_m) for obj in self.scene], dtype=np.intp)
+        self._sizes = sizes
         self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
+        # each vertex's index step to the previous and the next vertex of its polygon
+        self._to_prev, self._to_next = _cyclic_steps(self._starts, sizes)
+        # A bounding circle per object (world frame) to cull whole objects before projecting.
+        self._centres = np.array(
+            [(obj.polygon_m.min(axis=0) + obj.polygon_m.max(axis=0)) / 2 for obj in self.scene]
+        ).reshape(-1, 2)
+        self._radii = np.array(
+            [
+                float(np.max(np.hypot(*(obj.polygon_m - c).T)))
+                for obj, c in zip(self.scene, self._centres, strict=True)
+            ]
+        )
         self.sensor = PhotometricSensor(
             camera.width_px, camera.height_px, o.photometry, np.random.default_rng(sensor_seq)
         )
         self._undistorted = replace(camera, distortion=(0.0,) * 5)
+        self._cam_from_pixel = np.linalg.inv(camera.camera_matrix)
+        self._view_planes = (
+            _view_planes(camera, camera.width_px, camera.height_px)
+            if camera.model == "pinhole"
+            else None
+        )
         self._distort_maps = (
             _distortion_maps(camera, self.sensor.low_size) if camera.has_distortion else None
         )
-        self._has_glare = bool(np.any(self.light_map[..., 1] > 0))
         self._albedo = np.empty((camera.height_px, camera.width_px, 3), np.uint8)
         self._sqrt_albedo = np.empty((camera.height_px, camera.width_px, 3), np.float32)
 
     @property
     def nbytes(self) -> int:
         """Memory held by the renderer's textures and maps."""
-        return self.texture.nbytes + self.light_map.nbytes + self.sensor.nbytes
+        glare = 0 if self.glare_map is None else self.glare_map.nbytes
+        return self.texture.nbytes + self.irradiance_map.nbytes + glare + self.sensor.nbytes
 
     def render(
         self, pose: Pose, pan_rad: float, lux: float, rng: np.random.Generator
@@ -130,31 +153,37 @@ class Renderer:
         cam = self._undistorted.with_pan(pan_rad)
         h_img_from_world = _homography_img_from_world(cam, pose)
         albedo = self._floor(h_img_from_world)
-        self._draw_scene(albedo, cam, pose)
-        light = self._light(h_img_from_world)
-        irr_low: F32 = np.ascontiguousarray(light[..., 0])
-        sqrt_albedo: F32 = self._sqrt_albedo  # sRGB DN = 255·√(linear albedo), γ = 2
-        np.copyto(sqrt_albedo, albedo, casting="unsafe")
-        spec_low = light[..., 1]
-        if self._has_glare and float(spec_low.max()) > 0:  # sun glare: white light added
-            glare = cv2.resize(
-                np.ascontiguousarray(spec_low) / irr_low,
+        self._draw_scene(albedo, cam, pose, h_img_from_world)
+        irr_low = self._light(self.irradiance_map, h_img_from_world)
+        # sRGB DN = 255·√(linear albedo), γ = 2: the uint8 albedo itself unless glare or lens
+        # distortion make it fractional
+        sqrt_albedo: U8 | F32 = albedo
+        spec_low = None if self.glare_map is None else self._light(self.glare_map, h_img_from_world)
+        if spec_low is not None and float(spec_low.max()) > 0:  # sun glare: white light added
+            glare = cv2.resize(  # in (sRGB DN)², like the square of the albedo
+                spec_low / irr_low * np.float32(255.0**2),
                 (cam.width_px, cam.height_px),
                 interpolation=cv2.INTER_LINEAR,
             )
-            glare = glare * np.float32(255.0**2)
-            sqrt_albedo = cv2.sqrt(
-                cv2.add(cv2.multiply(sqrt_albedo, sqrt_albedo), cv2.merge([glare, glare, glare]))
+            amplitude = cv2.sqrt(glare)
+            # √(albedo² + glare) per channel
+            sqrt_albedo = cv2.magnitude(
+                self._float_albedo(albedo), cv2.merge([amplitude, amplitude, amplitude])
             )
         if self._distort_maps is not None:
             full, low = self._distort_maps
             sqrt_albedo = cv2.remap(
-                sqrt_albedo, *full, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+                self._float_albedo(sqrt_albedo),
+                *full,
+                cv2.INTER_LINEAR,
+                borderMode=cv2.BORDER_REPLICATE,
             )
             irr_low = cv2.remap(irr_low, *low, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         lw, lh = self.sensor.low_size
         metered = cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
-        scene_mean = float(np.mean(cv2.multiply(metered, metered) * irr_low[..., None])) / 255**2
+        squares = np.square(metered, dtype=np.float32).reshape(-1, 3)
+        weighted = float((irr_low.reshape(1, -1) @ squares).sum())  # Σ albedo · irradiance
+        scene_mean = weighted / (squares.size * 255**2)
         exposure = self.sensor.expose(scene_mean, lux, rng)
         o = self.options
         image = self.sensor.capture(
@@ -171,6 +200,13 @@ class Renderer:
                 image = decoded
         return RenderedFrame(image, exposure, self.site, self.camera.with_pan(pan_rad), pose, lux)
 
+    def _float_albedo(self, sqrt_albedo: U8 | F32) -> F32:
+        """`sqrt_albedo` as float32 (into a reused buffer where it is uint8)."""
+        if sqrt_albedo.dtype == np.float32:
+            return sqrt_albedo
+        np.copyto(self._sqrt_albedo, sqrt_albedo, casting="unsafe")
+        return self._sqrt_albedo
+
     # ---- floor -------------------------------------------------------------------------------
     def _floor(self, h_img_from_world: F64) -> U8:
         cam = self._undistorted
@@ -178,36 +214,43 @@ class Renderer:
         world_from_img = np.asarray(np.linalg.inv(h_img_from_world), dtype=np.float64)
         tex = self.texture
         levels = _row_levels(world_from_img, cam, tex.texel_m, len(tex.levels))
+        # One band of rows per mip level; the bands' matrices are built all at once.
+        starts = np.concatenate([[0], np.flatnonzero(np.diff(levels)) + 1])
+        ends = np.append(starts[1:], h)
+        band_levels = levels[starts]
+        k = len(starts)
+        scale = 1.0 / (tex.texel_m * 2.0**band_levels)
+        tex_from_world = np.zeros((k, 3, 3))
+        tex_from_world[:, 0, 0] = tex_from_world[:, 1, 1] = scale
+        tex_from_world[:, :2, 2] = -0.5
+        tex_from_world[:, 2, 2] = 1.0
+        shift = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
+        shift[:, 1, 2] = starts
+        tex_from_band = tex_from_world @ world_from_img @ shift
+        corners = np.zeros((k, 4, 3))
+        corners[:, :, 0] = (-0.5, w - 0.5, -0.5, w - 0.5)
+        corners[:, :2, 1] = -0.5
+        corners[:, 2:, 1] = (ends - starts - 0.5)[:, None]
+        corners[:, :, 2] = 1.0
+        hom = corners @ tex_from_band.transpose(0, 2, 1)
+        xy = hom[:, :, :2] / hom[:, :, 2:3]
+        sizes = np.array([tex.levels[level].shape[0] for level in range(len(tex.levels))])
+        n = sizes[band_levels][:, None]
+        offset = np.floor(xy.min(axis=1) / n) * n
+        span = xy.max(axis=1) - offset
+        tiles = np.array(tex.tiles)[band_levels][:, None]
+        fits = np.all(span < tiles * n - 2, axis=1)
+        move = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
+        move[:, :2, 2] = -offset
+        tex_from_tile = move @ tex_from_band
         out = self._albedo  # reused every frame (see PhotometricSensor's buffers)
-        start = 0
-        for end in [*(np.flatnonzero(np.diff(levels)) + 1).tolist(), h]:
-            level = int(levels[start])
-            scale = 1.0 / (tex.texel_m * 2**level)
-            shift = np.array([[1, 0, 0], [0, 1, start], [0, 0, 1.0]])
-            tex_from_band = (
-                np.array([[scale, 0, -0.5], [0, scale, -0.5], [0, 0, 1.0]]) @ world_from_img @ shift
-            )
-            n = tex.levels[level].shape[0]
-            corners = (
-                np.array(
-                    [
-                        [-0.5, -0.5, 1],
-                        [w - 0.5, -0.5, 1],
-                        [-0.5, end - start - 0.5, 1],
-                        [w - 0.5, end - start - 0.5, 1],
-                    ]
-                )
-                @ tex_from_band.T
-            )
-            xy = corners[:, :2] / corners[:, 2:3]
-            offset = np.floor(xy.min(axis=0) / n) * n
-            span = xy.max(axis=0) - offset
-            flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-            if np.all(span < tex.tiles[level] * n - 2):
-                m = np.array([[1, 0, -offset[0]], [0, 1, -offset[1]], [0, 0, 1.0]]) @ tex_from_band
+        flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
+        for i in range(k):
+            level, start, end = int(band_levels[i]), int(starts[i]), int(ends[i])
+            if fits[i]:  # inside the tiled copy: no wrap-around sampling
                 cv2.warpPerspective(
                     tex.tiled[level],
-                    m,
+                    tex_from_tile[i],
                     (w, end - start),
                     dst=out[start:end],
                     flags=flags,
@@ -216,17 +259,18 @@ class Renderer:
             else:
                 cv2.warpPerspective(
                     tex.levels[level],
-                    tex_from_band,
+                    tex_from_band[i],
                     (w, end - start),
                     dst=out[start:end],
                     flags=flags,
                     borderMode=cv2.BORDER_WRAP,
                 )
-            start = end
         return out
 
-    def _light(self, h_img_from_world: F64) -> F32:
-        """The light map as the camera sees it, at the sensor's low resolution (H/4, W/4, 2)."""
+    def _light(self, light_map: F32, h_img_from_world: F64) -> F32:
+        """A light map as the camera sees it, at the sensor's low resolution (H/4, W/4).
+        One channel per map: OpenCV warps single-channel float images several times faster
+        than two-channel ones."""
         t = self.options.light_texel_m
         lw, lh = self.sensor.low_size
         qx, qy = self.camera.width_px / lw, self.camera.height_px / lh
@@ -234,7 +278,7 @@ class Renderer:
         img_from_low = np.array([[qx, 0, (qx - 1) / 2], [0, qy, (qy - 1) / 2], [0, 0, 1.0]])
         m = tex_from_world @ np.linalg.inv(h_img_from_world) @ img_from_low
         return cv2.warpPerspective(
-            self.light_map,
+            light_map,
             m,
             (lw, lh),
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
@@ -242,35 +286,89 @@ class Renderer:
         )
 
     # ---- scene objects -------------------------------------------------------------------------
-    def _draw_scene(self, albedo: U8, cam: CameraModel, pose: Pose) -> None:
+    def _draw_scene(self, albedo: U8, cam: CameraModel, pose: Pose, h_img_from_world: F64) -> None:
         if not self.scene:
             return
-        robot_xy = _world_to_robot(self._vertices, pose)
-        r_cw, t = cam.opencv_pose()
-        depth = robot_xy @ r_cw[2, :2] + t[2]
-        uv = cam.ground_to_pixel(robot_xy).uv_px  # one vectorised projection for all objects
-        # Per-object culling in one pass: bounding boxes and depth ranges by segment.
-        starts = self._starts
-        in_front = np.minimum.reduceat(depth, starts) > _NEAR_M
-        partly = np.maximum.reduceat(depth, starts) > _NEAR_M
-        safe_uv = np.where(np.isfinite(uv), uv, 0.0)
-        lo = np.minimum.reduceat(safe_uv, starts, axis=0)
-        hi = np.maximum.reduceat(safe_uv, starts, axis=0)
         h, w = albedo.shape[:2]
+        # Whole objects out of view are dropped by their bounding circles before any vertex
+        # is projected; the survivors are clipped to the near plane where they cross it.
+        cam_from_world = self._cam_from_pixel @ h_img_from_world  # floor (x, y, 1) → camera
+        centres = self._centres @ cam_from_world[:, :2].T + cam_from_world[:, 2]
+        visible = np.flatnonzero(_in_view(centres, self._radii, self._view_planes))
+        if len(visible) == 0:
+            return
+        counts = self._sizes[visible]
+        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        chosen = np.arange(int(counts.sum())) + np.repeat(self._starts[visible] - first, counts)
+        world_xy = self._vertices[chosen]
+        # the homography's last row is the depth (the camera matrix's last row is 0, 0, 1)
+        depth = world_xy @ h_img_from_world[2, :2] + h_img_from_world[2, 2]
+        in_front = np.minimum.reduceat(depth, first) > _NEAR_M
+        if np.all(in_front):  # the usual case: no polygon crosses the near plane
+            drawn, points, sizes = visible.tolist(), world_xy, counts
+            to_prev, to_next = self._to_prev[chosen], self._to_next[chosen]
+        else:
+            partly = np.maximum.reduceat(depth, first) > _NEAR_M
+            drawn, polys = [], []
+            for i in np.flatnonzero(partly).tolist():
+                a0, a1 = int(first[i]), int(first[i] + counts[i])
+                poly = world_xy[a0:a1]
+                if not in_front[i]:
+                    poly = _clip_near(poly, depth[a0:a1] - _NEAR_M)
+                    if len(poly) < 3:
+                        continue
+                drawn.append(int(visible[i]))
+                polys.append(poly)
+            if not polys:
+                return
+            points = np.concatenate(polys)
+            sizes = np.array([len(poly) for poly in polys])
+            first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+            to_prev, to_next = _cyclic_steps(first, sizes)
+        if cam.model == "pinhole":  # one projection for all, the floor's homography
+            hom = points @ h_img_from_world[:, :2].T + h_img_from_world[:, 2]
+            uv = hom[:, :2] / hom[:, 2:]
+        else:
+            uv = cam.ground_to_pixel(_world_to_robot(points, pose)).uv_px
+        lo = np.minimum.reduceat(uv, first, axis=0)
+        hi = np.maximum.reduceat(uv, first, axis=0)
         on_screen = (lo[:, 0] < w) & (lo[:, 1] < h) & (hi[:, 0] > -1) & (hi[:, 1] > -1)
-        ends = [*starts[1:], len(depth)]
-        for k in np.flatnonzero(partly & (on_screen | ~in_front)):
-            obj, a0, a1 = self.scene[k], starts[k], ends[k]
-            poly = uv[a0:a1]
-            if not in_front[k]:
-                clipped = _clip_near(robot_xy[a0:a1], depth[a0:a1] - _NEAR_M)
-                if len(clipped) < 3:
-                    continue
-                poly = cam.ground_to_pixel(clipped).uv_px
+        inset = _half_pixel_inwards(uv, to_prev, to_next, first, sizes)
+        for i in np.flatnonzero(on_screen).tolist():
+            obj, a0 = self.scene[drawn[i]], int(first[i])
+            a1 = a0 + int(sizes[i])
             if obj.exact:
-                _fill_coverage(albedo, poly, obj.bgr)
+                _fill_coverage(albedo, uv[a0:a1], inset[a0:a1], lo[i], hi[i], obj.bgr)
             else:  # sheets and clutter: OpenCV's anti-aliased fill (edges ±0.5 px) is plenty
-                _fill_aa(albedo, poly, obj.bgr)
+                _fill_aa(albedo, uv[a0:a1], obj.bgr)
+
+
+def _view_planes(cam: CameraModel, w: int, h: int) -> F64:
+    """(4, 3) unit normals, in camera coordinates, of the planes through the lens and lines
+    two pixels outside the image edges, pointing out of the view."""
+    margin = 2.0
+    planes = []
+    for lim, axis, focal, centre, sign in (
+        (-1 - margin, 0, cam.fx_px, cam.cx_px, -1.0),
+        (w + margin, 0, cam.fx_px, cam.cx_px, 1.0),
+        (-1 - margin, 1, cam.fy_px, cam.cy_px, -1.0),
+        (h + margin, 1, cam.fy_px, cam.cy_px, 1.0),
+    ):
+        slope = (lim - centre) / focal  # on the plane, coordinate `axis` = slope · z
+        normal = np.zeros(3)
+        normal[axis], normal[2] = sign, -sign * slope
+        planes.append(normal / math.sqrt(1 + slope * slope))
+    return np.array(planes)
+
+
+def _in_view(centres_cam: F64, radii: F64, planes: F64 | None) -> NDArray[np.bool_]:
+    """Objects whose bounding circle (centre in camera coordinates) may reach the image:
+    in front of the near plane and, for a pinhole camera, inside the four `_view_planes`.
+    Conservative: an object dropped here would draw nothing."""
+    keep = centres_cam[:, 2] + radii > _NEAR_M
+    if planes is not None:
+        keep &= np.all(centres_cam @ planes.T < radii[:, None], axis=1)
+    return np.asarray(keep, dtype=np.bool_)
 
 
 def _world_to_robot(xy_w: F64, pose: Pose) -> F64:
@@ -293,17 +391,17 @@ def _homography_img_from_world(cam: CameraModel, pose: Pose) -> F64:
 def _row_levels(
     world_from_img: F64, cam: CameraModel, texel_m: float, n_levels: int
 ) -> NDArray[np.int64]:
-    """Mip level per image row from the floor footprint of one pixel (geometric mean)."""
-    v = np.arange(cam.height_px, dtype=np.float64)
-    u = np.full_like(v, cam.cx_px)
-
-    def floor_at(du: float, dv: float) -> F64:
-        p = np.column_stack([u + du, v + dv, np.ones_like(v)]) @ world_from_img.T
-        return p[:, :2] / p[:, 2:3]
-
-    base = floor_at(0, 0)
-    fu = np.linalg.norm(floor_at(1, 0) - base, axis=1)
-    fv = np.linalg.norm(floor_at(0, 1) - base, axis=1)
+    """Mip level per image row from the floor footprint of one pixel (geometric mean of the
+    floor steps to the next column and the next row, at the centre column)."""
+    m = world_from_img
+    v = np.arange(cam.height_px + 1, dtype=np.float64)
+    u = cam.cx_px
+    hx, hy, hz = (m[i, 0] * u + m[i, 1] * v + m[i, 2] for i in range(3))
+    x, y = hx / hz, hy / hz  # the floor under (u, v) for v = 0 … H
+    xr = (hx[:-1] + m[0, 0]) / (hz[:-1] + m[2, 0])  # … and under (u + 1, v)
+    yr = (hy[:-1] + m[1, 0]) / (hz[:-1] + m[2, 0])
+    fu = np.hypot(xr - x[:-1], yr - y[:-1])
+    fv = np.hypot(np.diff(x), np.diff(y))
     footprint = np.sqrt(fu * fv) / texel_m
     with np.errstate(divide="ignore", invalid="ignore"):
         level = np.floor(np.log2(np.maximum(footprint, 1e-9)) + 0.5)
@@ -312,8 +410,8 @@ def _row_levels(
 
 
 def _clip_near(poly_r: F64, depth: F64) -> F64:
-    """Clip a floor polygon to the vertices of positive `depth` (Sutherland–Hodgman, one
-    plane): the part in front of the camera's near plane."""
+    """Clip a floor polygon (any frame) to the vertices of positive `depth`
+    (Sutherland–Hodgman, one plane): the part in front of the camera's near plane."""
     out: list[F64] = []
     n = len(poly_r)
     for i in range(n):
@@ -335,22 +433,27 @@ def _fill_aa(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
     cv2.fillPoly(albedo, [pts.reshape(-1, 1, 2)], bgr, cv2.LINE_AA, shift)
 
 
-def _fill_coverage(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
-    """Blend a filled polygon into `albedo` with its exact-ish area coverage."""
+def _fill_coverage(
+    albedo: U8, uv: F64, inset: F64, lo: F64, hi: F64, bgr: tuple[int, int, int]
+) -> None:
+    """Blend a filled polygon into `albedo` with its exact-ish area coverage. `inset`: each
+    vertex's move half a (supersampled) pixel inwards (`_half_pixel_inwards`); `lo`, `hi`:
+    the polygon's bounding box."""
     h, w = albedo.shape[:2]
-    lo, hi = uv.min(axis=0), uv.max(axis=0)
-    if lo[0] > w or lo[1] > h or hi[0] < -1 or hi[1] < -1 or not np.all(np.isfinite(lo)):
+    lo_u, lo_v, hi_u, hi_v = float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+    if not (math.isfinite(lo_u) and math.isfinite(lo_v)):
         return
-    lo, hi = np.maximum(lo, -(2.0**20)), np.minimum(hi, 2.0**20)
-    u0, v0 = np.floor(lo).astype(int)
-    u1, v1 = np.ceil(hi).astype(int)
-    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1 + 1, w), min(v1 + 1, h)
+    if lo_u > w or lo_v > h or hi_u < -1 or hi_v < -1:
+        return
+    u0, v0 = max(math.floor(lo_u), 0), max(math.floor(lo_v), 0)
+    u1 = min(math.ceil(min(hi_u, 2.0**20)) + 1, w)
+    v1 = min(math.ceil(min(hi_v, 2.0**20)) + 1, h)
     if u0 >= u1 or v0 >= v1:
         return
     size = max(u1 - u0, v1 - v0)
     shift = 4
     f = 8 if size < 24 else 4 if size < 96 else 2 if size < 320 else 1  # supersampling
-    local = _inset_half_pixel((uv - (u0, v0) + 0.5) * f - 0.5) * (1 << shift)
+    local = ((uv - (u0 - 0.5, v0 - 0.5)) * f - 0.5 + inset) * (1 << shift)
     canvas = np.zeros(((v1 - v0) * f, (u1 - u0) * f), np.uint8)
     cv2.fillPoly(
         canvas, [np.round(local).astype(np.int32).reshape(-1, 1, 2)], 255, cv2.LINE_8, shift
@@ -358,29 +461,53 @@ def _fill_coverage(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
     alpha = (
         canvas if f == 1 else cv2.resize(canvas, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA)
     )
-    weight = alpha.astype(np.float32) * np.float32(1 / 255)
+    # region·(255 − α)/255 + ink·α/255 in 8-bit arithmetic (each term rounded: ±1 DN at most)
     region = albedo[v0:v1, u0:u1]
-    ink = np.empty_like(region)
-    ink[:] = bgr
-    region[:] = cv2.blendLinear(region, ink, 1 - weight, weight)
+    alpha3 = cv2.cvtColor(alpha, cv2.COLOR_GRAY2BGR)
+    kept = cv2.multiply(region, cv2.bitwise_not(alpha3), scale=1 / 255)
+    ink = cv2.multiply(alpha3, (*bgr, 0), scale=1 / 255)
+    cv2.add(kept, ink, dst=region)
 
 
-def _inset_half_pixel(poly: F64) -> F64:
-    """Move every vertex half a pixel inwards: OpenCV fills every pixel from round(x_left) to
-    round(x_right) on a scanline, half a pixel more on each side than pixel centres inside."""
-    prev = np.concatenate([poly[-1:], poly[:-1]])
-    nxt = np.concatenate([poly[1:], poly[:1]])
-    tx, ty = nxt[:, 0] - prev[:, 0], nxt[:, 1] - prev[:, 1]
+def _cyclic_steps(
+    starts: NDArray[np.intp], sizes: NDArray[np.intp]
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """For polygons concatenated at `starts` with `sizes`: each vertex's index step to the
+    previous and to the next vertex of its polygon."""
+    index = np.arange(int(sizes.sum()))
+    start_of = np.repeat(starts, sizes)
+    end_of = start_of + np.repeat(sizes, sizes) - 1
+    to_prev = np.where(index == start_of, end_of - index, -1)
+    to_next = np.where(index == end_of, start_of - index, 1)
+    return to_prev.astype(np.intp), to_next.astype(np.intp)
+
+
+def _half_pixel_inwards(
+    uv: F64,
+    to_prev: NDArray[np.intp],
+    to_next: NDArray[np.intp],
+    starts: NDArray[np.intp],
+    sizes: NDArray[np.intp],
+) -> F64:
+    """For polygons concatenated in `uv` (`starts`, `sizes`; `_cyclic_steps` to each vertex's
+    neighbours), each vertex's move half a pixel inwards along the normal of its neighbours'
+    chord. OpenCV fills every pixel from round(x_left) to round(x_right) on a scanline, half
+    a pixel more on each side than pixel centres inside; the move does not change under the
+    supersampling's scaling."""
+    index = np.arange(len(uv))
+    prev, nxt = index + to_prev, index + to_next
+    x, y = uv[:, 0], uv[:, 1]
+    tx, ty = x[nxt] - x[prev], y[nxt] - y[prev]
     length = np.sqrt(tx * tx + ty * ty)
-    length[length == 0] = 1.0
-    x, y = poly[:, 0], poly[:, 1]
-    area2 = float(np.dot(x, nxt[:, 1]) - np.dot(y, nxt[:, 0]))
-    k = (-0.5 if area2 > 0 else 0.5) / length  # (ty, -tx) points outwards for positive area
-    return np.column_stack([x + k * ty, y - k * tx])
+    length[~(length > 0)] = 1.0
+    area2 = np.add.reduceat(x * y[nxt] - y * x[nxt], starts) if len(uv) else np.zeros(0)
+    outwards = np.repeat(np.where(area2 > 0, -0.5, 0.5), sizes)  # (ty, -tx) if area > 0
+    k = outwards / length
+    return np.column_stack([k * ty, -k * tx])
 
 
-def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> F32:
-    """(H, W, 2) float32 over the site: irradiance factor and specular glare (linear)."""
+def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> tuple[F32, F32]:
+    """Two (H, W) float32 maps over the site: irradiance factor and specular glare (linear)."""
     nx = math.ceil(site.size_m[0] / o.light_texel_m) + 1
     ny = math.ceil(site.size_m[1] / o.light_texel_m) + 1
     small = rng.standard_normal((max(ny // 50, 2), max(nx // 50, 2))).astype(np.float32)
@@ -408,7 +535,7 @@ def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> F32:
         patch = cv2.GaussianBlur(patch, (0, 0), 0.05 / o.light_texel_m)
         irr += rng.uniform(1.5, 3.0) * patch  # direct sun on top of room light
         spec += rng.uniform(0.6, 1.6) * patch  # glare: white light that washes out colour
-    return np.ascontiguousarray(np.dstack([irr, spec]))
+    return np.ascontiguousarray(irr, np.float32), spec
 
 
 Maps = tuple[F32, F32]
