@@ -137,18 +137,6 @@ def thresholds_from(
         return _build_thresholds(key, *args, float(band_scale), chroma, dim_v)
 
 
-@functools.lru_cache(maxsize=256)
-def _thresholds_cached(
-    colours: tuple[tuple[str, ColourSpec], ...],
-    s_min: tuple[int, ...],
-    v_gate: tuple[int, ...],
-    band_scale: float,
-    chroma: bool,
-    dim_v: int | None,
-) -> Thresholds:
-    return _build_thresholds(colours, s_min, v_gate, band_scale, chroma, dim_v)
-
-
 def _build_thresholds(
     items: tuple[tuple[str, ColourSpec], ...],
     s_min: tuple[int, ...],
@@ -198,6 +186,9 @@ def _build_thresholds(
         dark_bits=sum(1 << k for k in dark),
         extra_bits=extra,
     )
+
+
+_thresholds_cached = functools.lru_cache(maxsize=256)(_build_thresholds)
 
 
 def paper_thresholds(colours: Mapping[str, ColourSpec]) -> Thresholds:
