@@ -257,6 +257,16 @@ def _size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
     return ok
 
 
+def _regions(boxes: dict[str, list[Box]], size: tuple[int, int]) -> list[Box]:
+    """The regions searched at full resolution: unions of overlapping candidate boxes of
+    every colour, or the whole frame when they would cover most of it (one pass is cheaper)."""
+    w, h = size
+    regions = _merge_boxes([b for bs in boxes.values() for b in bs])
+    if sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for b in regions) > 0.5 * w * h:
+        return [(0, 0, w - 1, h - 1)]
+    return regions
+
+
 def _refine(
     frame: Image, boxes: dict[str, list[Box]], thr: Thresholds, config: Config, camera: CameraModel
 ) -> tuple[dict[str, list[BlobCandidate]], list[RejectedBlob]]:
@@ -264,9 +274,7 @@ def _refine(
     all colours per region."""
     det = config.detector
     h, w = frame.shape[:2]
-    regions = _merge_boxes([b for bs in boxes.values() for b in bs])
-    if sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for b in regions) > 0.5 * w * h:
-        regions = [(0, 0, w - 1, h - 1)]  # most of the frame: one full pass is cheaper
+    regions = _regions(boxes, (w, h))
     every = ((1 << len(thr.names)) - 1) | thr.extra_bits
     colour_boxes = [(thr.bit(name), b) for name, bs in boxes.items() for b in bs]
     prefilter = _size_prefilter(camera, config)
@@ -456,7 +464,7 @@ def _detect_tracked(
     result = _detect_floorpilot(frame, config, camera, boxes, previous.thresholds, paths)
     want = sorted((p.kind, p.colour) for p in previous.patterns)
     got = sorted((p.kind, p.colour) for p in result.patterns)
-    if got != want or _cut_by_region(result, _merge_boxes([b for v in boxes.values() for b in v])):
+    if got != want or _cut_by_region(result, _regions(boxes, (w, h))):
         return None
     return replace(result, tracked=True, since_full=previous.since_full + 1)
 
