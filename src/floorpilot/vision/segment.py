@@ -72,8 +72,8 @@ class Thresholds:
 
 
 # Hue colours need V of at least this fraction of the frame's median: darker pixels' hue and
-# saturation are noise (black ink with a colour cast reads as a saturated red), while
-# coloured ink stays above 0.6 of the median, and about 0.3 in a half-strength shadow.
+# saturation are noise. Far black paths in the accuracy benchmark imaged at 0.15–0.2 of the
+# median with a reddish cast and read as red paths at 0.2; coloured inks print far lighter.
 HUE_V_GATE = 0.3
 NOISY_MEDIAN_V = 100  # a frame darker than this (median V) ...
 NOISY_GRAIN_V = 3.0  # ... and at least this grainy is segmented as a high-gain frame
