@@ -418,3 +418,18 @@ def test_a_circle_cut_by_the_image_edge_is_as_sure_as_the_rim_it_shows():
     assert cut_cut
     assert whole > 0.9
     assert 0.35 <= cut < 0.9
+
+
+def test_a_pair_whose_radii_hardly_differ_is_not_a_path():
+    """Floor motif discs sized between the two circles (one read as small, one as large)."""
+    camera = CameraModel.from_config(CFG.camera)
+    small, large = _ring(2.0, 0.0, CircleSize.SMALL), _ring(2.25, 0.0, CircleSize.LARGE)
+    (path,), _ = group_metric([small, large], CFG.patterns, CFG.detector, camera)
+    assert path.kind.value == "path"
+    motif = [
+        Ring(small.blob, small.ground_m, 0.062, CircleSize.SMALL, 1.0),
+        Ring(large.blob, large.ground_m, 0.075, CircleSize.LARGE, 1.0),  # ratio 1.2 of 2
+    ]
+    chosen, rejected = group_metric(motif, CFG.patterns, CFG.detector, camera)
+    assert chosen == []
+    assert GroupRejection.SIZES in {r.reason for r in rejected}

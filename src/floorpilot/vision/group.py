@@ -77,6 +77,18 @@ def _size_score(r: Ring, patterns: PatternsConfig) -> float:
     return math.exp(-(((r.radius_m - d / 2) / (0.25 * d / 2)) ** 2))
 
 
+_RATIO_FLOOR = 0.65  # least large/small floor radius ratio, as a share of the printed one
+
+
+def _sizes_differ(a: Ring, b: Ring, patterns: PatternsConfig) -> bool:
+    """Whether a small and a large ring (either order) differ in floor radius as a pattern's
+    circles do. Floor motif discs sized between the two (one read as small, the next as
+    large) made phantom paths at a 1.2–1.3 ratio; real pairs measure 1.36 and more of 2."""
+    small, large = (a, b) if a.size is CircleSize.SMALL else (b, a)
+    nominal = patterns.large_diameter_m / patterns.small_diameter_m
+    return large.radius_m >= _RATIO_FLOOR * nominal * small.radius_m
+
+
 def _third_in_view(a: Ring, b: Ring, camera: CameraModel) -> bool:
     """Would the circle continuing the line a → b (one spacing beyond b) be in the image?"""
     x = 2 * b.ground_m[0] - a.ground_m[0]
@@ -116,6 +128,9 @@ def group_metric(
                 if cos > -0.94:
                     reject((a, m, b), GroupRejection.NOT_IN_LINE)
                     continue
+                if not (_sizes_differ(a, m, patterns) and _sizes_differ(b, m, patterns)):
+                    reject((a, m, b), GroupRejection.SIZES)
+                    continue
                 s = (
                     _spacing_score(_dist(a, m), sp, tol)
                     * _spacing_score(_dist(b, m), sp, tol)
@@ -133,6 +148,9 @@ def group_metric(
         if not near(d):
             if abs(d - sp) <= 2 * tol * sp:
                 reject((s_ring, l_ring), GroupRejection.SPACING)
+            continue
+        if not _sizes_differ(s_ring, l_ring, patterns):
+            reject((s_ring, l_ring), GroupRejection.SIZES)
             continue
         sizes = _size_score(s_ring, patterns) * _size_score(l_ring, patterns)
         score = (_spacing_score(d, sp, tol) * s_ring.fit * l_ring.fit * sizes) ** 0.5
