@@ -68,7 +68,8 @@ class Thresholds:
     @functools.cached_property
     def channel_luts(self) -> tuple[Image, Image, Image]:
         """The H, S and V tables as contiguous one-channel tables."""
-        return tuple(np.ascontiguousarray(self.lut[:, 0, c]) for c in range(3))  # type: ignore[return-value]
+        h, s, v = (np.ascontiguousarray(self.lut[:, 0, c]) for c in range(3))
+        return h, s, v
 
 
 # Hue colours need V of at least this fraction of the frame's median: darker pixels' hue and
