@@ -227,6 +227,14 @@ class DetectorConfig(_Model):
         description="floorpilot mode: least score (fit of shape, size and spacing) of a "
         "reported pattern",
     )
+    paper_min: float = Field(
+        0.02,
+        ge=0,
+        le=1,
+        description="floorpilot mode: least share of paper-like pixels (pale, and brighter "
+        "than the frame's median) in a ring round a pattern's circles; 0 turns the check off "
+        "(circles not printed on paper)",
+    )
     adaptive_s_max: int = Field(
         50,
         ge=0,

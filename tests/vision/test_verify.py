@@ -13,7 +13,7 @@ from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.group import Grouping, Ring
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import thresholds_from
-from floorpilot.vision.verify import complete_triples, third_circle
+from floorpilot.vision.verify import complete_triples, paper_share, third_circle
 
 CFG = load_config()
 CAMERA = CameraModel.from_config(CFG.camera)
@@ -102,3 +102,43 @@ def test_a_completion_scoring_under_the_minimum_leaves_the_pair_a_path():
     assert kept is weak
     (done,) = complete_triples([weak], frame, _thresholds(), CFG.patterns, CAMERA, 0.0)
     assert done.kind is PatternKind.HOME
+
+
+def _path_scene(background_bgr, paper: bool) -> np.ndarray:
+    frame = np.full((480, 640, 3), background_bgr, np.uint8)
+    if paper:  # an A3 sheet under the pattern
+        corners = [(0.95, -0.15), (0.95, 0.15), (1.50, 0.15), (1.50, -0.15)]
+        uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
+        cv2.fillPoly(frame, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
+    _draw(frame, (1.1, 0.0), 0.05, RED)
+    _draw(frame, (1.35, 0.0), 0.10, RED)
+    return frame
+
+
+def test_paper_round_a_pattern_is_seen_and_a_floor_motif_has_none():
+    rings = (_ring(1.1, 0.0, CircleSize.SMALL), _ring(1.35, 0.0, CircleSize.LARGE))
+    pair = Grouping(PatternKind.PATH, "red", rings, None, 0.9)
+    beige = (120, 170, 200)  # a tile's own colour: saturated about 102, brighter than ink
+    on_paper = _path_scene(beige, paper=True)
+    on_floor = _path_scene(beige, paper=False)
+    median_v = float(np.median(cv2.cvtColor(on_floor, cv2.COLOR_BGR2HSV)[..., 2]))
+    assert paper_share(pair, on_paper, median_v, CAMERA) > 0.9
+    assert paper_share(pair, on_floor, median_v, CAMERA) == 0.0
+
+
+def test_the_detector_drops_a_pattern_with_no_paper_round_it_unless_told_not_to():
+    from floorpilot.vision import detect
+    from floorpilot.vision.result import GroupRejection
+
+    beige = (120, 170, 200)
+    found = detect(_path_scene(beige, paper=True), CFG)
+    assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
+    motif = detect(_path_scene(beige, paper=False), CFG)
+    assert motif.patterns == ()
+    assert GroupRejection.NO_PAPER in {r.reason for r in motif.rejected_groups}
+    painted = CFG.model_copy(
+        update={"detector": CFG.detector.model_copy(update={"paper_min": 0.0})}
+    )
+    assert [p.kind for p in detect(_path_scene(beige, paper=False), painted).patterns] == [
+        PatternKind.PATH
+    ]

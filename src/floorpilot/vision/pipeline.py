@@ -43,6 +43,7 @@ from floorpilot.vision.result import (
     BlobRejection,
     FrameIssue,
     FrameResult,
+    GroupRejection,
     RejectedBlob,
     RejectedGroup,
 )
@@ -57,7 +58,7 @@ from floorpilot.vision.segment import (
     thresholds_from,
     to_hsv,
 )
-from floorpilot.vision.verify import complete_triples
+from floorpilot.vision.verify import complete_triples, paper_share
 
 __all__ = ["detect"]
 
@@ -389,9 +390,34 @@ def _detect_floorpilot(
             g = known + complete_triples(
                 fresh, frame, lenient, config.patterns, camera, config.detector.min_score
             )
+        g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min)
+        rg += unprinted
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
+
+
+def _printed(
+    groupings: list[Grouping],
+    known: list[Grouping],
+    frame: Image,
+    thr: Thresholds,
+    camera: CameraModel,
+    paper_min: float,
+) -> tuple[list[Grouping], list[RejectedGroup]]:
+    """The groupings with paper round a circle (`verify.paper_share` ≥ `paper_min`), and the
+    others rejected as `no_paper`. Paths the previous frame had (`known`) passed already;
+    nothing is judged with paper_min 0 or a frame whose median brightness is not measured."""
+    if paper_min <= 0 or thr.median_v >= 255:
+        return groupings, []
+    kept, dropped = [], []
+    for g in groupings:
+        if any(g is k for k in known) or paper_share(g, frame, thr.median_v, camera) >= paper_min:
+            kept.append(g)
+        else:
+            centroids = tuple(r.blob.centroid_px for r in g.rings)
+            dropped.append(RejectedGroup(g.colour, centroids, GroupRejection.NO_PAPER))
+    return kept, dropped
 
 
 def _is_known_path(

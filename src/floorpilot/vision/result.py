@@ -65,6 +65,7 @@ class GroupRejection(StrEnum):
     CONFLICT = "conflict"  # shares a circle with a better grouping
     LOW_SCORE = "low_score"  # fits too loosely (below detector.min_score)
     TOO_FAR = "too_far"  # its small circle would image under half of T there: not a circle
+    NO_PAPER = "no_paper"  # no paper round any of its circles (detector.paper_min)
 
 
 @dataclass(frozen=True)

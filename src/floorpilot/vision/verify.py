@@ -28,7 +28,7 @@ from floorpilot.vision.group import Grouping, Ring
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 
-__all__ = ["complete_triples", "third_circle"]
+__all__ = ["complete_triples", "paper_share", "third_circle"]
 
 Image = NDArray[Any]
 _RIM_POINTS = 24
@@ -134,3 +134,35 @@ def complete_triples(
         else:
             out.append(g)
     return out
+
+
+_PAPER_S_MAX = 45  # paper: saturation at most this (OpenCV 0–255) ...
+_PAPER_RING = (1.15, 1.4)  # ... in a ring this many radii round a circle (inside an A3 sheet)
+
+
+def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel) -> float:
+    """How much of the ring round the best of the grouping's circles looks like the paper the
+    patterns are printed on: pale (S ≤ 45) and at least as bright as the frame's median. A
+    floor's own motif discs that line up like a pattern (tiles, checker) have none; 1.0 when
+    no ring is in view (nothing to judge by)."""
+    t = np.linspace(0.0, math.tau, 48, endpoint=False)
+    unit = np.column_stack([np.cos(t), np.sin(t)])
+    ring_pts = np.vstack([k * unit for k in np.linspace(*_PAPER_RING, 3)])  # (144, 2)
+    pts = np.vstack([np.asarray(r.ground_m) + r.radius_m * ring_pts for r in g.rings])
+    px = camera.ground_to_pixel(pts)  # every ring in one projection
+    h, w = frame.shape[:2]
+    uv = np.where(np.isfinite(px.uv_px), px.uv_px, -1.0)
+    ok = px.valid & (uv[:, 0] >= 0) & (uv[:, 1] >= 0) & (uv[:, 0] <= w - 1) & (uv[:, 1] <= h - 1)
+    u, v = np.round(uv).astype(np.intp).T
+    hsv = cv2.cvtColor(np.ascontiguousarray(frame[v * ok, u * ok][:, None, :]), cv2.COLOR_BGR2HSV)
+    pale = (hsv[:, 0, 1] <= _PAPER_S_MAX) & (hsv[:, 0, 2] >= median_v)
+    best: float | None = None
+    n = len(ring_pts)
+    for k in range(len(g.rings)):
+        seen = ok[k * n : (k + 1) * n]
+        if np.count_nonzero(seen) >= 10:
+            share = float(np.count_nonzero(pale[k * n : (k + 1) * n] & seen)) / np.count_nonzero(
+                seen
+            )
+            best = share if best is None else max(best, share)
+    return 1.0 if best is None else best
