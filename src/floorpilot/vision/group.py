@@ -26,6 +26,7 @@ import numpy as np
 
 from floorpilot.config import DetectorConfig, PatternsConfig
 from floorpilot.geometry.camera import CameraModel
+from floorpilot.geometry.coverage import circle_image
 from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.result import Blob, GroupRejection, RejectedGroup
@@ -189,17 +190,13 @@ def _too_far(
     d_least = (math.pi * r * r * camera.fx_px * camera.fy_px * camera.height_m / least_px) ** (
         1 / 3
     )
-    small = [ring for ring in small if _range(ring) >= 0.7 * d_least]
-    if not small:
-        return set()
-    t = np.linspace(0.0, math.tau, 16, endpoint=False)
-    centres = np.array([ring.ground_m for ring in small])
-    rims = centres[:, None, :] + r * np.stack([np.cos(t), np.sin(t)], axis=1)[None]
-    uv = camera.ground_to_pixel(rims.reshape(-1, 2)).uv_px.reshape(rims.shape)
-    x, y = uv[..., 0], uv[..., 1]
-    area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1))
-    area = np.where(np.isfinite(area), area, 0.0)
-    return {id(ring) for ring, a in zip(small, area, strict=True) if a < least_px}
+    d = patterns.small_diameter_m
+    return {
+        id(ring)
+        for ring in small
+        if _range(ring) >= 0.7 * d_least
+        and circle_image(camera, ring.ground_m[0], d, ring.ground_m[1]).area_px < least_px
+    }
 
 
 def _select(
