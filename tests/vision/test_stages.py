@@ -13,7 +13,15 @@ from hypothesis import strategies as st
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
-from floorpilot.vision.blobs import RimCut, _percentiles, find_blobs, find_colour_blobs, reclose
+from floorpilot.vision.blobs import (
+    RimCut,
+    _measure,
+    _percentiles,
+    find_blobs,
+    find_colour_blobs,
+    reclose,
+    split_merged,
+)
 from floorpilot.vision.circles import deviation_allowed_px
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
@@ -433,3 +441,33 @@ def test_a_pair_whose_radii_hardly_differ_is_not_a_path():
     chosen, rejected = group_metric(motif, CFG.patterns, CFG.detector, camera)
     assert chosen == []
     assert GroupRejection.SIZES in {r.reason for r in rejected}
+
+
+def test_split_merged_gives_thin_far_circles_their_whole_rims():
+    """A far path pair: two flat ellipses one above the other, joined across a blurred
+    2-px seam into one blob that fills its bounding box. The split keeps each circle's
+    outermost rows (a watershed marks its image's border pixels as boundaries) and does not
+    let the floor flood a weakly inked rim."""
+    h, w = 60, 160
+    large = drawn_ellipse(80, 24, 22, 2.4, 0, (w, h)) > 0
+    small = drawn_ellipse(80, 30.5, 11, 1.5, 0, (w, h)) > 0
+    ink = np.where(large | small, 1.0, 0.0).astype(np.float32)
+    ink = cv2.GaussianBlur(ink, (0, 0), 0.7)
+    floor = np.array([150.0, 150.0, 150.0])
+    red = np.array([40.0, 40.0, 170.0])
+    frame = np.clip(floor + ink[..., None] * (red - floor), 0, 255).astype(np.uint8)
+    sat = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)[..., 1]
+    mask = (sat >= 30).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    assert n == 2  # one blob: the seam is inked
+    x, y, bw, bh, area = (int(v) for v in stats[1])
+    crop = np.ascontiguousarray((labels[y : y + bh, x : x + bw] == 1).astype(np.uint8))
+    cand = _measure(crop, stats[1], "red", (0, 0), (w, h))
+    parts = split_merged(cand, frame, False, (w, h), t_min_area_px=20)
+    assert len(parts) == 2
+    top, bottom = sorted(parts, key=lambda c: c.blob.centroid_px[1])
+    assert bottom.blob.bbox_px[3] == y + bh - 1  # the small circle keeps its lowest row
+    assert top.blob.bbox_px[1] == y  # the large its highest
+    assert bottom.blob.area_px + top.blob.area_px >= 0.9 * area
+    assert abs(bottom.blob.centroid_px[1] - 30.5) < 0.6
+    assert abs(top.blob.centroid_px[1] - 24) < 0.6

@@ -337,13 +337,10 @@ def split_merged(
         seeds = [i for i in range(1, n) if stats[i, 4] >= min_core]
         if not 2 <= len(seeds) <= max_parts:
             continue
-        markers = np.where(inside, 0, 1).astype(np.int32)
-        for k, i in enumerate(seeds):
-            markers[labels == i] = k + 2
-        cv2.watershed(crop, markers)
+        markers = _watershed_labels(crop, labels, seeds)
         parts: list[BlobCandidate] = []
         for k in range(len(seeds)):
-            part = ((markers == k + 2) & inside).astype(np.uint8)
+            part = ((markers == k + 1) & inside).astype(np.uint8)
             area = int(part.sum())
             if area < t_min_area_px:
                 continue
@@ -354,6 +351,20 @@ def split_merged(
         if len(parts) >= 2:
             return parts
     return []
+
+
+def _watershed_labels(crop: Image, labels: Image, seeds: list[int]) -> NDArray[np.int32]:
+    """Seed k+1 of the crop's pixels, by a watershed that only the seeds flood: the caller
+    keeps the blob's pixels, so a background marker (which floods weakly inked rims of thin
+    far blobs) is not needed. The crop is padded by a pixel first, because `cv2.watershed`
+    marks the outermost pixels of its image as boundaries, and a blob's rim fills its crop."""
+    markers = np.zeros((labels.shape[0] + 2, labels.shape[1] + 2), np.int32)
+    inner = markers[1:-1, 1:-1]
+    for k, i in enumerate(seeds):
+        inner[labels == i] = k + 1
+    padded = cv2.copyMakeBorder(crop, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
+    cv2.watershed(padded, markers)
+    return np.ascontiguousarray(markers[1:-1, 1:-1])
 
 
 def _percentiles(values: Image, qs: tuple[float, ...]) -> NDArray[np.float64]:
