@@ -12,7 +12,9 @@ from hypothesis import strategies as st
 
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
+from floorpilot.geometry.coverage import circle_image
 from floorpilot.patterns.layout import CircleSize
+from floorpilot.vision import detect as floorpilot_detect
 from floorpilot.vision.blobs import (
     RimCut,
     _measure,
@@ -22,7 +24,7 @@ from floorpilot.vision.blobs import (
     reclose,
     split_merged,
 )
-from floorpilot.vision.circles import deviation_allowed_px
+from floorpilot.vision.circles import deviation_allowed_px, lateral_radius_m, ring_from_fit
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
     ellipse_deviations_px,
@@ -471,3 +473,73 @@ def test_split_merged_gives_thin_far_circles_their_whole_rims():
     assert bottom.blob.area_px + top.blob.area_px >= 0.9 * area
     assert abs(bottom.blob.centroid_px[1] - 30.5) < 0.6
     assert abs(top.blob.centroid_px[1] - 24) < 0.6
+
+
+def test_a_pair_whose_third_circle_would_image_under_t_is_flagged_partial():
+    """Outbound far pair: a home's third (small) circle one spacing beyond the large one
+    would image under T, so a missing third says nothing: the pair may be a home."""
+    camera = CameraModel.from_config(CFG.camera)
+    small, large = CircleSize.SMALL, CircleSize.LARGE
+    x = 3.0
+    while circle_image(camera, x + 0.5, CFG.patterns.small_diameter_m).area_px >= 30:
+        x += 0.05
+    assert circle_image(camera, x, CFG.patterns.small_diameter_m).area_px >= 15
+    (far,), _ = group_metric(
+        [_ring(x, 0.0, small), _ring(x + 0.25, 0.0, large)], CFG.patterns, CFG.detector, camera
+    )
+    assert far.partial
+    (near,), _ = group_metric(
+        [_ring(2.5, 0.0, small), _ring(2.75, 0.0, large)], CFG.patterns, CFG.detector, camera
+    )
+    assert not near.partial
+
+
+def _far_pair_frame(small_m: tuple[float, float], large_m: tuple[float, float]) -> np.ndarray:
+    """Grey floor, a pale sheet, a red far path pair: 4× supersampled and blurred like a
+    webcam's optics, then quantised."""
+    camera = CameraModel.from_config(CFG.camera)
+    k = 4
+    big = np.full((480 * k, 640 * k, 3), 120, np.uint8)
+    t = np.linspace(0, math.tau, 96, endpoint=False)
+
+    def fill(centre: tuple[float, float], r: float, bgr: tuple[int, int, int]) -> None:
+        rim = np.column_stack([centre[0] + r * np.cos(t), centre[1] + r * np.sin(t)])
+        uv = camera.ground_to_pixel(rim).uv_px * k
+        cv2.fillPoly(big, [np.round(uv).astype(np.int32)], bgr)
+
+    mid = ((small_m[0] + large_m[0]) / 2, (small_m[1] + large_m[1]) / 2)
+    fill(mid, 0.3, (205, 210, 212))  # the sheet
+    fill(small_m, CFG.patterns.small_diameter_m / 2, (40, 35, 190))
+    fill(large_m, CFG.patterns.large_diameter_m / 2, (40, 35, 190))
+    frame = cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
+    return cv2.GaussianBlur(frame, (0, 0), 0.8)
+
+
+def test_a_far_small_circle_is_sized_across_the_view():
+    """At 3.6 m a small circle images about 20 × 2 px; blur doubles its minor axis and the
+    floor fit along the view, which read it as large. Its major axis sizes it right."""
+    small_m, large_m = (3.6, 0.3), (3.85, 0.3)
+    result = floorpilot_detect(_far_pair_frame(small_m, large_m), CFG)
+    (path,) = [p for p in result.patterns if p.colour == "red"]
+    assert path.kind.value == "path"
+    assert path.direction is not None
+    assert path.direction.value == "outbound"
+    s, lg = path.circles
+    assert s.size is CircleSize.SMALL
+    assert math.dist(s.ground_m, small_m) < 0.05
+    assert math.dist(lg.ground_m, large_m) < 0.05
+    assert abs(s.radius_m - 0.05) < 0.01
+    assert abs(lg.radius_m - 0.10) < 0.015
+
+
+def test_laterally_measured_sizes_between_the_classes_are_no_circle():
+    blob = Blob("red", 60.0, (300.0, 40.0), (290, 38, 310, 42), (20.0, 4.0), 0.0, False)
+    assert lateral_radius_m(blob, 200.0) == pytest.approx(0.05)
+    wide = Blob("red", 600.0, (300.0, 200.0), (280, 190, 320, 210), (40.0, 20.0), 0.0, False)
+    assert lateral_radius_m(wide, 200.0) is None
+    cases = [(0.05, CircleSize.SMALL), (0.074, None), (0.105, CircleSize.LARGE)]
+    for lateral, size in cases:
+        ring = ring_from_fit(blob, (3.6, 0.3), 0.08, 0.0, 1.0, CFG, lateral_radius_m=lateral)
+        assert (ring.size if isinstance(ring, Ring) else None) is size
+    # without the lateral measure the inflated fit radius reads as large
+    assert ring_from_fit(blob, (3.6, 0.3), 0.08, 0.0, 1.0, CFG).size is CircleSize.LARGE

@@ -32,6 +32,8 @@ from floorpilot.vision.result import Blob, BlobRejection
 __all__ = [
     "deviation_allowed_px",
     "expected_width_px",
+    "lateral_radius_m",
+    "lateral_size_class",
     "reclosed",
     "ring_from_fit",
     "rings_of",
@@ -88,6 +90,24 @@ def size_class(radius_m: float, config: Config) -> CircleSize | None:
     return None
 
 
+_LATERAL_SMALL_MAX = 1.3  # a laterally measured small circle: at most this × its radius
+_LATERAL_LARGE_MIN = 0.85  # a laterally measured large circle: at least this × its radius
+
+
+def lateral_size_class(radius_m: float, config: Config) -> CircleSize | None:
+    """`size_class` for a radius measured across a thin far blob (`lateral_radius_m`),
+    within a few per cent: real circles measured 0.044–0.052 m (small, 0.05) and
+    0.102–0.111 m (large, 0.10), so sizes between the classes are clutter (the pieces of a
+    tape strip measured 0.051 and 0.074 m)."""
+    p = config.patterns
+    r_small, r_large = p.small_diameter_m / 2, p.large_diameter_m / 2
+    if 0.6 * r_small <= radius_m <= _LATERAL_SMALL_MAX * r_small:
+        return CircleSize.SMALL
+    if _LATERAL_LARGE_MIN * r_large <= radius_m <= 1.5 * r_large:
+        return CircleSize.LARGE
+    return None
+
+
 def rings_of(
     cands: list[BlobCandidate], camera: CameraModel, config: Config, *, noisy: bool = False
 ) -> list[Ring | BlobRejection]:
@@ -124,10 +144,17 @@ def rings_of(
             rims = np.stack([ellipse_points_px(cands[i].blob) for i in shaped])
             ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
             centres, radii, residuals = fit_circles(ground)
+            scale = dict(zip(whole, per_m.tolist(), strict=True))
             for k, i in enumerate(shaped):
                 centre = (float(centres[k, 0]), float(centres[k, 1]))
                 out[i] = ring_from_fit(
-                    cands[i].blob, centre, float(radii[k]), float(residuals[k]), overlaps[k], config
+                    cands[i].blob,
+                    centre,
+                    float(radii[k]),
+                    float(residuals[k]),
+                    overlaps[k],
+                    config,
+                    lateral_radius_m=lateral_radius_m(cands[i].blob, scale[i]),
                 )
     for i, c in enumerate(cands):
         if c.blob.touches_edge:
@@ -146,6 +173,20 @@ def rings_of(
     return out
 
 
+_THIN_PX = 8.0  # a blob under this minor axis is measured across, not along the view
+
+
+def lateral_radius_m(blob: Blob, per_m: float) -> float | None:
+    """Floor radius of a thin far blob from its major axis alone, or None for a blob
+    `_THIN_PX` or more across. Blur and the rim cut widen every outline by about a pixel;
+    that doubles a far circle's 2-px minor axis, and with it its floor extent along the view,
+    so the floor fit makes a far small circle (0.05 m) look large (0.07–0.08 m). The major
+    axis, 20 px and more, is widened by a few per cent."""
+    if blob.axes_px[1] >= _THIN_PX or not math.isfinite(per_m) or per_m <= 0:
+        return None
+    return blob.axes_px[0] / (2.0 * per_m)
+
+
 def ring_from_fit(
     blob: Blob,
     centre: tuple[float, float],
@@ -153,7 +194,11 @@ def ring_from_fit(
     residual: float,
     shape_fit: float,
     config: Config,
+    *,
+    lateral_radius_m: float | None = None,
 ) -> Ring | BlobRejection:
+    """The ring of a floor-circle fit, or why the blob is none. `lateral_radius_m`
+    (thin far blobs) sizes it when smaller than the fit's radius."""
     if not (math.isfinite(radius) and math.isfinite(centre[0]) and math.isfinite(centre[1])):
         return BlobRejection.OFF_FLOOR
     rel = residual / max(radius, 1e-9)
@@ -161,7 +206,10 @@ def ring_from_fit(
     allowed = 0.15 + 1.0 / max(blob.axes_px[1], 1.0)
     if rel > allowed:
         return BlobRejection.NOT_ELLIPSE
-    size = size_class(radius, config)
+    lateral = lateral_radius_m is not None and lateral_radius_m < radius
+    if lateral_radius_m is not None:
+        radius = min(radius, lateral_radius_m)
+    size = lateral_size_class(radius, config) if lateral else size_class(radius, config)
     if size is None:
         return BlobRejection.WRONG_SIZE
     fit = max(0.0, min(1.0, shape_fit)) * math.exp(-((rel / allowed) ** 2))

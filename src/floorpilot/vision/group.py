@@ -90,11 +90,15 @@ def _sizes_differ(a: Ring, b: Ring, patterns: PatternsConfig) -> bool:
     return large.radius_m >= _RATIO_FLOOR * nominal * small.radius_m
 
 
-def _third_in_view(a: Ring, b: Ring, camera: CameraModel) -> bool:
-    """Would the circle continuing the line a → b (one spacing beyond b) be in the image?"""
+def _third_seen(a: Ring, b: Ring, diameter_m: float, camera: CameraModel, least_px: float) -> bool:
+    """Would a circle of `diameter_m` continuing the line a → b (one spacing beyond b) be in
+    the image, and image to at least `least_px` pixels (segmentation keeps no smaller
+    blob, so a missing third circle there says nothing)?"""
     x = 2 * b.ground_m[0] - a.ground_m[0]
     y = 2 * b.ground_m[1] - a.ground_m[1]
-    return bool(camera.ground_to_pixel([x, y]).valid[0])
+    if not camera.ground_to_pixel([x, y]).valid[0]:
+        return False
+    return circle_image(camera, x, diameter_m, y).area_px >= least_px
 
 
 def group_metric(
@@ -155,8 +159,10 @@ def group_metric(
             continue
         sizes = _size_score(s_ring, patterns) * _size_score(l_ring, patterns)
         score = (_spacing_score(d, sp, tol) * s_ring.fit * l_ring.fit * sizes) ** 0.5
+        t_px = detector.t_min_area_px
         partial = not (
-            _third_in_view(s_ring, l_ring, camera) and _third_in_view(l_ring, s_ring, camera)
+            _third_seen(s_ring, l_ring, patterns.small_diameter_m, camera, t_px)  # home's
+            and _third_seen(l_ring, s_ring, patterns.large_diameter_m, camera, t_px)  # dest.
         )
         if partial:
             score *= 0.8  # could be a home or destination whose third circle is out of view
