@@ -68,3 +68,12 @@ def test_paper_error_table_zero_at_centre_and_grows():
     # out of view is reported as such
     far_side = paper_model_error(load_config(), (1.0,), (80.0,))
     assert far_side[0].errors_cm == (None,)
+
+
+def test_a_coarse_rim_gives_the_area_within_a_per_cent():
+    cfg = load_config()
+    cam = CameraModel.from_config(cfg.camera)
+    for forward_m in (0.8, 2.0, 4.5):
+        fine = circle_image(cam, forward_m, 0.1, 0.3)
+        coarse = circle_image(cam, forward_m, 0.1, 0.3, rim_points=32)
+        assert coarse.area_px == pytest.approx(fine.area_px, rel=0.01)

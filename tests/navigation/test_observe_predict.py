@@ -83,13 +83,24 @@ def test_prediction_lands_on_the_next_detection(scene):
     hint = predict_frame(before, odo_before, odo_after, CameraModel.from_config(cfg.camera))
     assert hint is not None
     after = detect(renderer.render(moved, 0.0, 1450, rng).image, cfg)
-    for want, got in zip(hint.patterns, after.patterns, strict=True):
+    matched = []
+    for want in hint.patterns:
+        got = min(
+            (p for p in after.patterns if (p.kind, p.colour) == (want.kind, want.colour)),
+            key=lambda p: math.dist(p.position_m, want.position_m),
+        )
+        matched.append(got)
         for a, b in zip(want.circles, got.circles, strict=True):
             assert math.dist(a.centroid_px, b.centroid_px) < 4.0
             assert math.dist(a.ground_m, b.ground_m) < 0.03
+    # 0.5 m nearer, a pattern may come into range: only beyond every predicted one
+    farthest = max(p.d_l_m for p in hint.patterns)
+    assert all(p.d_l_m > farthest for p in after.patterns if not any(p is m for m in matched))
     tracked = detect(renderer.render(moved, 0.0, 1450, rng).image, cfg, previous=hint)
-    assert tracked.tracked
-    assert len(tracked.patterns) == len(after.patterns)
+    assert tracked.tracked  # tracking looks where the prediction points, and finds it all
+    assert sorted((p.kind, p.colour) for p in tracked.patterns) == sorted(
+        (p.kind, p.colour) for p in hint.patterns
+    )
 
 
 def test_prediction_drops_what_leaves_the_view(scene):

@@ -183,7 +183,8 @@ def test_tracking_reuses_the_previous_result_and_falls_back():
         (p.kind, p.colour) for p in first.patterns
     ]
     for a, b in zip(again.patterns, first.patterns, strict=True):
-        assert a.position_m == pytest.approx(b.position_m, abs=1e-3)
+        # a circle 5 m away images 2 px tall: a pixel of its rim moves it by centimetres
+        assert a.position_m == pytest.approx(b.position_m, abs=max(1e-3, 0.003 * b.d_l_m))
     # every `full_search_every` frames the whole frame is searched again
     chain, tracked = first, []
     for _ in range(CFG.detector.full_search_every + 1):

@@ -494,7 +494,11 @@ def test_a_pair_whose_third_circle_would_image_under_t_is_flagged_partial():
     assert not near.partial
 
 
-def _far_pair_frame(small_m: tuple[float, float], large_m: tuple[float, float]) -> np.ndarray:
+def _far_pair_frame(
+    small_m: tuple[float, float],
+    large_m: tuple[float, float],
+    small_bgr: tuple[int, int, int] = (40, 35, 190),
+) -> np.ndarray:
     """Grey floor, a pale sheet, a red far path pair: 4× supersampled and blurred like a
     webcam's optics, then quantised."""
     camera = CameraModel.from_config(CFG.camera)
@@ -509,7 +513,7 @@ def _far_pair_frame(small_m: tuple[float, float], large_m: tuple[float, float]) 
 
     mid = ((small_m[0] + large_m[0]) / 2, (small_m[1] + large_m[1]) / 2)
     fill(mid, 0.3, (205, 210, 212))  # the sheet
-    fill(small_m, CFG.patterns.small_diameter_m / 2, (40, 35, 190))
+    fill(small_m, CFG.patterns.small_diameter_m / 2, small_bgr)
     fill(large_m, CFG.patterns.large_diameter_m / 2, (40, 35, 190))
     frame = cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
     return cv2.GaussianBlur(frame, (0, 0), 0.8)
@@ -543,3 +547,21 @@ def test_laterally_measured_sizes_between_the_classes_are_no_circle():
         assert (ring.size if isinstance(ring, Ring) else None) is size
     # without the lateral measure the inflated fit radius reads as large
     assert ring_from_fit(blob, (3.6, 0.3), 0.08, 0.0, 1.0, CFG).size is CircleSize.LARGE
+
+
+def test_a_lone_far_large_circle_finds_its_washed_out_small_one(monkeypatch):
+    """The small circle's ink is too pale for the frame's threshold at 3.9 m but shows in
+    the lenient mask one spacing from its large circle: the pair is still a path (and is
+    not without the partner search)."""
+    import floorpilot.vision.pipeline as pipeline
+
+    small_m, large_m = (3.9, 0.05), (3.9, 0.3)
+    frame = _far_pair_frame(small_m, large_m, small_bgr=(150, 145, 175))
+    (path,) = [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"]
+    assert path.kind.value == "path"
+    small, large = path.circles
+    assert small.size is CircleSize.SMALL
+    assert math.dist(small.ground_m, small_m) < 0.06
+    assert math.dist(large.ground_m, large_m) < 0.06
+    monkeypatch.setattr(pipeline, "_lone_large", lambda *args: [])
+    assert [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"] == []

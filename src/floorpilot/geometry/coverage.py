@@ -72,10 +72,16 @@ class CircleImage:
 
 
 def circle_image(
-    camera: CameraModel, forward_m: float, diameter_m: float, lateral_m: float = 0.0
+    camera: CameraModel,
+    forward_m: float,
+    diameter_m: float,
+    lateral_m: float = 0.0,
+    *,
+    rim_points: int = 180,
 ) -> CircleImage:
-    """Image of a circle of `diameter_m` centred at (forward_m, lateral_m) on the floor."""
-    t = np.linspace(0.0, math.tau, 180, endpoint=False)
+    """Image of a circle of `diameter_m` centred at (forward_m, lateral_m) on the floor,
+    from `rim_points` projected rim points (32 give the area within 1 %)."""
+    t = np.linspace(0.0, math.tau, rim_points, endpoint=False)
     r = diameter_m / 2
     rim = np.column_stack([forward_m + r * np.cos(t), lateral_m + r * np.sin(t)])
     px = camera.ground_to_pixel(rim)

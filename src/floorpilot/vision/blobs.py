@@ -342,7 +342,7 @@ def split_merged(
         for k in range(len(seeds)):
             part = ((markers == k + 1) & inside).astype(np.uint8)
             area = int(part.sum())
-            if area < t_min_area_px:
+            if area < t_min_area_px // 2:  # a part of a blob that passed T
                 continue
             x, y, w, h = cv2.boundingRect(part)
             sub = np.ascontiguousarray(part[y : y + h, x : x + w])

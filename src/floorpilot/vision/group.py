@@ -98,7 +98,18 @@ def _third_seen(a: Ring, b: Ring, diameter_m: float, camera: CameraModel, least_
     y = 2 * b.ground_m[1] - a.ground_m[1]
     if not camera.ground_to_pixel([x, y]).valid[0]:
         return False
-    return circle_image(camera, x, diameter_m, y).area_px >= least_px
+    if math.hypot(x, y) < 0.7 * images_to_m(diameter_m, camera, least_px):
+        return True
+    return circle_image(camera, x, diameter_m, y, rim_points=32).area_px >= least_px
+
+
+def images_to_m(diameter_m: float, camera: CameraModel, area_px: float) -> float:
+    """About the range where a floor circle of `diameter_m` images to `area_px` pixels:
+    π r² fx fy h / d³ (a disc seen from height h at range d ≫ h)."""
+    r = diameter_m / 2
+    return float(
+        (math.pi * r * r * camera.fx_px * camera.fy_px * camera.height_m / area_px) ** (1 / 3)
+    )
 
 
 def group_metric(
@@ -190,18 +201,16 @@ def _too_far(
     """The small rings (ids) so far away that a small circle there would image under
     `least_px` pixels: segmentation keeps no blob under T, so a blob found there that is big
     enough is not that circle (clutter, or blur of something larger)."""
-    r = patterns.small_diameter_m / 2
-    # a floor disc at range d images to about π r² fx fy h / d³ pixels: only rings beyond
-    # 0.7 of the range where that reaches `least_px` need projecting
-    d_least = (math.pi * r * r * camera.fx_px * camera.fy_px * camera.height_m / least_px) ** (
-        1 / 3
-    )
+    # only rings beyond 0.7 of the range where a small circle images to about `least_px`
+    # need projecting
     d = patterns.small_diameter_m
+    d_least = images_to_m(d, camera, least_px)
     return {
         id(ring)
         for ring in small
         if _range(ring) >= 0.7 * d_least
-        and circle_image(camera, ring.ground_m[0], d, ring.ground_m[1]).area_px < least_px
+        and circle_image(camera, ring.ground_m[0], d, ring.ground_m[1], rim_points=32).area_px
+        < least_px
     }
 
 

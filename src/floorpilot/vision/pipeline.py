@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from floorpilot.config import CameraConfig, Config
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.patterns.layout import PatternKind
+from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import (
     BlobCandidate,
     Prefilter,
@@ -37,8 +37,9 @@ from floorpilot.vision.circles import expected_width_px, reclosed, rings_of
 from floorpilot.vision.ellipses import (
     eq17_residual,
 )
-from floorpilot.vision.group import Grouping, Ring, group_metric, group_paper
+from floorpilot.vision.group import Grouping, Ring, group_metric, group_paper, images_to_m
 from floorpilot.vision.measure import measure_grouping
+from floorpilot.vision.partner import find_partners
 from floorpilot.vision.result import (
     BlobRejection,
     FrameIssue,
@@ -383,6 +384,12 @@ def _detect_floorpilot(
             else:
                 rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
         g, rg = group_metric(rings, config.patterns, config.detector, camera)
+        # not in a grainy frame: lone floor motifs found a "small circle" in its speckle as
+        # often as lone large circles found their own
+        lone = [] if thr.noisy else _lone_large(rings, g, config, camera)
+        if lone:
+            lenient = lenient or _coarse_thresholds(thr, config)
+            g += _partnered(lone, g, frame, lenient, config, camera)
         known = [x for x in g if _is_known_path(x, known_paths, config.patterns.spacing_m)]
         fresh = [x for x in g if not any(x is k for k in known)]
         if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
@@ -395,6 +402,57 @@ def _detect_floorpilot(
         groupings += g
         rejected_groups += rg
     return _result((w, h), "floorpilot", groupings, rejected, rejected_groups, thr)
+
+
+_PARTNER_AREA_T = 4.0  # partners are sought where a small circle images under 4 T pixels
+
+
+def _lone_large(
+    rings: list[Ring], groupings: list[Grouping], config: Config, camera: CameraModel
+) -> list[Ring]:
+    """Large rings in no grouping, far enough away that their small circle could have been
+    missed (it would image under `_PARTNER_AREA_T` × T pixels; nearer, segmentation finds
+    it, and nearly every partner found was beyond 3 m)."""
+    used = {id(r) for g in groupings for r in g.rings}
+    least_m = images_to_m(
+        config.patterns.small_diameter_m, camera, _PARTNER_AREA_T * config.detector.t_min_area_px
+    )
+    return [
+        r
+        for r in rings
+        if r.size is CircleSize.LARGE and id(r) not in used and math.hypot(*r.ground_m) >= least_m
+    ]
+
+
+def _partnered(
+    lone: list[Ring],
+    groupings: list[Grouping],
+    frame: Image,
+    lenient: Thresholds,
+    config: Config,
+    camera: CameraModel,
+) -> list[Grouping]:
+    """Patterns of lone large rings whose small circle segmentation missed
+    (`partner.find_partners`), grouped and judged like any rings: the two large circles of
+    a destination find the same small one, which is taken once (and a small circle that is
+    already part of a grouping not at all)."""
+    taken = [r.ground_m for g in groupings for r in g.rings]
+    reach = config.patterns.small_diameter_m / 2
+    smalls: list[Ring] = []
+    larges: list[Ring] = []
+    pairs = find_partners(
+        lone, frame, lenient, config.patterns, camera, config.detector.spacing_tolerance
+    )
+    for small, large in pairs:
+        if any(math.dist(small.ground_m, p) < reach for p in taken):
+            continue
+        if not any(math.dist(small.ground_m, s.ground_m) < reach for s in smalls):
+            smalls.append(small)
+        larges.append(large)
+    if not smalls:
+        return []
+    found, _ = group_metric(smalls + larges, config.patterns, config.detector, camera)
+    return [x for x in found if x.kind is not PatternKind.HOME]  # a home has one large
 
 
 def _printed(

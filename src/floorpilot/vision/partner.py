@@ -1,0 +1,91 @@
+"""Step 3 (ii) checked against the image: the small circle of a large one found alone.
+
+Far away, a path pattern's small circle images as a sliver about 20 × 2 px whose colour the
+camera's blur and chroma noise wash out: it can fall under the saturation threshold or the
+minimum size T while its large circle, four times the area, is found. The small circle then
+lies one pattern spacing from the large one, in an unknown direction. `find_partners` looks
+for it in the colour's lenient mask round each lone large circle: each piece of ink whose
+floor position is one spacing away is checked like a missing third circle
+(`verify.third_circle`: ink filling the projected circle, clear surroundings).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import PatternsConfig
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import CircleSize
+from floorpilot.vision.group import Ring
+from floorpilot.vision.segment import Thresholds, label_image, to_hsv
+from floorpilot.vision.verify import third_circle
+
+__all__ = ["find_partners"]
+
+Image = NDArray[Any]
+_MAX_SEARCHES = 6  # lone large circles searched per colour and frame, nearest first
+_MIN_PIECE_PX = 4  # least ink of a piece worth checking
+_MAX_CHECKS = 3  # pieces checked per lone circle, nearest one spacing away first
+
+
+def _window(
+    centre_m: tuple[float, float], reach_m: float, camera: CameraModel, size: tuple[int, int]
+) -> tuple[int, int, int, int] | None:
+    """Pixel box round the floor circle of `reach_m` about `centre_m` (None: not in view)."""
+    t = np.linspace(0.0, math.tau, 24, endpoint=False)
+    rim = np.column_stack([centre_m[0] + reach_m * np.cos(t), centre_m[1] + reach_m * np.sin(t)])
+    px = camera.ground_to_pixel(rim)
+    uv = px.uv_px[px.valid]
+    if len(uv) < 3:
+        return None
+    w, h = size
+    u0, v0 = np.floor(uv.min(axis=0)).astype(int)
+    u1, v1 = np.ceil(uv.max(axis=0)).astype(int)
+    u0, v0, u1, v1 = max(0, u0), max(0, v0), min(w - 1, u1), min(h - 1, v1)
+    if u1 <= u0 or v1 <= v0:
+        return None
+    return int(u0), int(v0), int(u1), int(v1)
+
+
+def find_partners(
+    lone: list[Ring],
+    frame: Image,
+    thr: Thresholds,
+    patterns: PatternsConfig,
+    camera: CameraModel,
+    spacing_tolerance: float,
+) -> list[tuple[Ring, Ring]]:
+    """(small, large) for each lone large ring (one colour, nearest first, at most
+    `_MAX_SEARCHES`) whose small circle shows in `thr`'s (lenient) mask one spacing away."""
+    h, w = frame.shape[:2]
+    sp, r_small = patterns.spacing_m, patterns.small_diameter_m / 2
+    found: list[tuple[Ring, Ring]] = []
+    for large in sorted(lone, key=lambda r: math.hypot(*r.ground_m))[:_MAX_SEARCHES]:
+        box = _window(large.ground_m, sp * (1 + spacing_tolerance) + r_small, camera, (w, h))
+        if box is None:
+            continue
+        u0, v0, u1, v1 = box
+        crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
+        ink = ((label_image(to_hsv(crop), thr) & thr.bit(large.blob.colour)) > 0).astype(np.uint8)
+        n, _, stats, centroids = cv2.connectedComponentsWithStats(ink, connectivity=8)
+        pieces = [i for i in range(1, n) if stats[i, 4] >= _MIN_PIECE_PX]
+        if not pieces:
+            continue
+        uv = centroids[pieces] + (u0, v0)
+        ground = camera.pixel_to_ground(uv)
+        d = np.hypot(*(ground.xy_m - np.asarray(large.ground_m)).T)
+        near = ground.valid & (np.abs(d - sp) <= spacing_tolerance * sp)
+        for k in [k for k in np.argsort(np.abs(d - sp)) if near[k]][:_MAX_CHECKS]:
+            centre = (float(ground.xy_m[k, 0]), float(ground.xy_m[k, 1]))
+            small = third_circle(
+                frame, thr, large.blob.colour, centre, r_small, CircleSize.SMALL, camera
+            )
+            if small is not None:
+                found.append((small, large))
+                break
+    return found
