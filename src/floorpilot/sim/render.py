@@ -114,6 +114,7 @@ class Renderer:
         self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
         # each vertex's index step to the previous and the next vertex of its polygon
         self._to_prev, self._to_next = _cyclic_steps(self._starts, sizes)
+        self._exact = np.array([obj.exact for obj in self.scene], dtype=np.bool_)
         # A bounding circle per object (world frame) to cull whole objects before projecting.
         self._centres = np.array(
             [(obj.polygon_m.min(axis=0) + obj.polygon_m.max(axis=0)) / 2 for obj in self.scene]
@@ -152,13 +153,14 @@ class Renderer:
         """The frame seen from robot `pose` with the camera at `pan_rad`, under `lux`."""
         cam = self._undistorted.with_pan(pan_rad)
         h_img_from_world = _homography_img_from_world(cam, pose)
-        albedo = self._floor(h_img_from_world)
+        world_from_img = _inverse3(h_img_from_world)
+        albedo = self._floor(world_from_img)
         self._draw_scene(albedo, cam, pose, h_img_from_world)
-        irr_low = self._light(self.irradiance_map, h_img_from_world)
+        irr_low = self._light(self.irradiance_map, world_from_img)
         # sRGB DN = 255·√(linear albedo), γ = 2: the uint8 albedo itself unless glare or lens
         # distortion make it fractional
         sqrt_albedo: U8 | F32 = albedo
-        spec_low = None if self.glare_map is None else self._light(self.glare_map, h_img_from_world)
+        spec_low = None if self.glare_map is None else self._light(self.glare_map, world_from_img)
         if spec_low is not None and float(spec_low.max()) > 0:  # sun glare: white light added
             glare = cv2.resize(  # in (sRGB DN)², like the square of the albedo
                 spec_low / irr_low * np.float32(255.0**2),
@@ -208,49 +210,28 @@ class Renderer:
         return self._sqrt_albedo
 
     # ---- floor -------------------------------------------------------------------------------
-    def _floor(self, h_img_from_world: F64) -> U8:
+    def _floor(self, world_from_img: F64) -> U8:
         cam = self._undistorted
         w, h = cam.width_px, cam.height_px
-        world_from_img = np.asarray(np.linalg.inv(h_img_from_world), dtype=np.float64)
         tex = self.texture
         levels = _row_levels(world_from_img, cam, tex.texel_m, len(tex.levels))
-        # One band of rows per mip level; the bands' matrices are built all at once.
-        starts = np.concatenate([[0], np.flatnonzero(np.diff(levels)) + 1])
-        ends = np.append(starts[1:], h)
-        band_levels = levels[starts]
-        k = len(starts)
-        scale = 1.0 / (tex.texel_m * 2.0**band_levels)
-        tex_from_world = np.zeros((k, 3, 3))
-        tex_from_world[:, 0, 0] = tex_from_world[:, 1, 1] = scale
-        tex_from_world[:, :2, 2] = -0.5
-        tex_from_world[:, 2, 2] = 1.0
-        shift = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
-        shift[:, 1, 2] = starts
-        tex_from_band = tex_from_world @ world_from_img @ shift
-        corners = np.zeros((k, 4, 3))
-        corners[:, :, 0] = (-0.5, w - 0.5, -0.5, w - 0.5)
-        corners[:, :2, 1] = -0.5
-        corners[:, 2:, 1] = (ends - starts - 0.5)[:, None]
-        corners[:, :, 2] = 1.0
-        hom = corners @ tex_from_band.transpose(0, 2, 1)
-        xy = hom[:, :, :2] / hom[:, :, 2:3]
-        sizes = np.array([tex.levels[level].shape[0] for level in range(len(tex.levels))])
-        n = sizes[band_levels][:, None]
-        offset = np.floor(xy.min(axis=1) / n) * n
-        span = xy.max(axis=1) - offset
-        tiles = np.array(tex.tiles)[band_levels][:, None]
-        fits = np.all(span < tiles * n - 2, axis=1)
-        move = np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
-        move[:, :2, 2] = -offset
-        tex_from_tile = move @ tex_from_band
+        # One band of rows per mip level, its matrix built in scalars (a handful of bands)
+        starts = [0, *(np.flatnonzero(np.diff(levels)) + 1).tolist()]
+        ends = [*starts[1:], h]
+        rows = world_from_img.tolist()
         out = self._albedo  # reused every frame (see PhotometricSensor's buffers)
         flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-        for i in range(k):
-            level, start, end = int(band_levels[i]), int(starts[i]), int(ends[i])
-            if fits[i]:  # inside the tiled copy: no wrap-around sampling
+        for level, start, end in zip(levels[starts].tolist(), starts, ends, strict=True):
+            scale = 1.0 / (tex.texel_m * 2.0**level)
+            tex_from_band = _band_matrix(rows, scale, start)
+            n = tex.levels[level].shape[0]
+            lo, hi = _texture_box(tex_from_band, w, end - start)
+            offset = [math.floor(value / n) * n for value in lo]
+            if all(b - o < tex.tiles[level] * n - 2 for b, o in zip(hi, offset, strict=True)):
+                # inside the tiled copy: no wrap-around sampling
                 cv2.warpPerspective(
                     tex.tiled[level],
-                    tex_from_tile[i],
+                    np.array(_moved(tex_from_band, offset)),
                     (w, end - start),
                     dst=out[start:end],
                     flags=flags,
@@ -259,7 +240,7 @@ class Renderer:
             else:
                 cv2.warpPerspective(
                     tex.levels[level],
-                    tex_from_band[i],
+                    np.array(tex_from_band),
                     (w, end - start),
                     dst=out[start:end],
                     flags=flags,
@@ -267,7 +248,7 @@ class Renderer:
                 )
         return out
 
-    def _light(self, light_map: F32, h_img_from_world: F64) -> F32:
+    def _light(self, light_map: F32, world_from_img: F64) -> F32:
         """A light map as the camera sees it, at the sensor's low resolution (H/4, W/4).
         One channel per map: OpenCV warps single-channel float images several times faster
         than two-channel ones."""
@@ -276,7 +257,7 @@ class Renderer:
         qx, qy = self.camera.width_px / lw, self.camera.height_px / lh
         tex_from_world = np.array([[1 / t, 0, -0.5], [0, 1 / t, -0.5], [0, 0, 1.0]])
         img_from_low = np.array([[qx, 0, (qx - 1) / 2], [0, qy, (qy - 1) / 2], [0, 0, 1.0]])
-        m = tex_from_world @ np.linalg.inv(h_img_from_world) @ img_from_low
+        m = tex_from_world @ world_from_img @ img_from_low
         return cv2.warpPerspective(
             light_map,
             m,
@@ -286,10 +267,11 @@ class Renderer:
         )
 
     # ---- scene objects -------------------------------------------------------------------------
+    # (numpy's per-call cost dominates these small arrays: rows are gathered with `take` and
+    # (N, 2) reductions run column by column, both many times faster than their generic forms)
     def _draw_scene(self, albedo: U8, cam: CameraModel, pose: Pose, h_img_from_world: F64) -> None:
         if not self.scene:
             return
-        h, w = albedo.shape[:2]
         # Whole objects out of view are dropped by their bounding circles before any vertex
         # is projected; the survivors are clipped to the near plane where they cross it.
         cam_from_world = self._cam_from_pixel @ h_img_from_world  # floor (x, y, 1) → camera
@@ -298,18 +280,18 @@ class Renderer:
         if len(visible) == 0:
             return
         counts = self._sizes[visible]
-        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        chosen = np.arange(int(counts.sum())) + np.repeat(self._starts[visible] - first, counts)
-        world_xy = self._vertices[chosen]
+        first = np.cumsum(counts) - counts
+        chosen = _concat_ranges(self._starts[visible], counts)
+        world_xy = self._vertices.take(chosen, axis=0)
         # the homography's last row is the depth (the camera matrix's last row is 0, 0, 1)
         depth = world_xy @ h_img_from_world[2, :2] + h_img_from_world[2, 2]
         in_front = np.minimum.reduceat(depth, first) > _NEAR_M
         if np.all(in_front):  # the usual case: no polygon crosses the near plane
-            drawn, points, sizes = visible.tolist(), world_xy, counts
+            drawn, points, sizes = visible, world_xy, counts
             to_prev, to_next = self._to_prev[chosen], self._to_next[chosen]
         else:
             partly = np.maximum.reduceat(depth, first) > _NEAR_M
-            drawn, polys = [], []
+            kept, polys = [], []
             for i in np.flatnonzero(partly).tolist():
                 a0, a1 = int(first[i]), int(first[i] + counts[i])
                 poly = world_xy[a0:a1]
@@ -317,30 +299,70 @@ class Renderer:
                     poly = _clip_near(poly, depth[a0:a1] - _NEAR_M)
                     if len(poly) < 3:
                         continue
-                drawn.append(int(visible[i]))
+                kept.append(int(visible[i]))
                 polys.append(poly)
             if not polys:
                 return
-            points = np.concatenate(polys)
-            sizes = np.array([len(poly) for poly in polys])
-            first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+            drawn, points = np.array(kept, dtype=np.intp), np.concatenate(polys)
+            sizes = np.array([len(poly) for poly in polys], dtype=np.intp)
+            first = np.cumsum(sizes) - sizes
             to_prev, to_next = _cyclic_steps(first, sizes)
         if cam.model == "pinhole":  # one projection for all, the floor's homography
             hom = points @ h_img_from_world[:, :2].T + h_img_from_world[:, 2]
             uv = hom[:, :2] / hom[:, 2:]
         else:
             uv = cam.ground_to_pixel(_world_to_robot(points, pose)).uv_px
-        lo = np.minimum.reduceat(uv, first, axis=0)
-        hi = np.maximum.reduceat(uv, first, axis=0)
-        on_screen = (lo[:, 0] < w) & (lo[:, 1] < h) & (hi[:, 0] > -1) & (hi[:, 1] > -1)
-        inset = _half_pixel_inwards(uv, to_prev, to_next, first, sizes)
-        for i in np.flatnonzero(on_screen).tolist():
-            obj, a0 = self.scene[drawn[i]], int(first[i])
-            a1 = a0 + int(sizes[i])
-            if obj.exact:
-                _fill_coverage(albedo, uv[a0:a1], inset[a0:a1], lo[i], hi[i], obj.bgr)
+        self._fill_polygons(albedo, drawn, uv, first, sizes, (to_prev, to_next))
+
+    def _fill_polygons(
+        self,
+        albedo: U8,
+        drawn: NDArray[np.intp],
+        uv: F64,
+        first: NDArray[np.intp],
+        sizes: NDArray[np.intp],
+        steps: tuple[NDArray[np.intp], NDArray[np.intp]],
+    ) -> None:
+        """Fill the scene objects `drawn`, whose image polygons are concatenated in `uv`
+        (`first`, `sizes`; `steps`: `_cyclic_steps`), bottom to top."""
+        h, w = albedo.shape[:2]
+        u, v = uv[:, 0], uv[:, 1]
+        lo_u, lo_v = np.minimum.reduceat(u, first), np.minimum.reduceat(v, first)
+        hi_u, hi_v = np.maximum.reduceat(u, first), np.maximum.reduceat(v, first)
+        on_screen = (lo_u < w) & (lo_v < h) & (hi_u > -1) & (hi_v > -1)
+        exact = self._exact[drawn]
+        boxes, factors, boxed = _coverage_boxes((lo_u, lo_v), (hi_u, hi_v), w, h)
+        finite = np.logical_and.reduceat(np.isfinite(u) & np.isfinite(v), first)
+        circles = on_screen & exact & boxed
+        others = on_screen & ~exact & finite
+        # every vertex of a drawn object in OpenCV's 1/16-pixel fixed point, all at once:
+        # for circles in their supersampled box, moved half a pixel in, for the rest as is
+        at = _concat_ranges(first[circles], sizes[circles])
+        origin = np.repeat(boxes[circles, :2], sizes[circles], axis=0)
+        inset = _half_pixel_inwards(uv.take(at, axis=0), steps[0][at], steps[1][at], sizes[circles])
+        factor = np.repeat(factors[circles], sizes[circles])
+        local = _coverage_points(uv.take(at, axis=0), inset, origin, factor)
+        plain = _aa_points(uv.take(_concat_ranges(first[others], sizes[others]), axis=0))
+        # the objects in drawing order, each with its vertices' end in `local` or `plain`
+        order = np.flatnonzero(circles | others)
+        ends = np.where(
+            circles, np.cumsum(np.where(circles, sizes, 0)), np.cumsum(np.where(others, sizes, 0))
+        )[order]
+        for end, n, is_circle, obj_index, box, f in zip(
+            ends.tolist(),
+            sizes[order].tolist(),
+            circles[order].tolist(),
+            drawn[order].tolist(),
+            boxes[order].tolist(),
+            factors[order].tolist(),
+            strict=True,
+        ):
+            bgr = self.scene[obj_index].bgr
+            if is_circle:
+                _blend_coverage(albedo, local[end - n : end], box, f, bgr)
             else:  # sheets and clutter: OpenCV's anti-aliased fill (edges ±0.5 px) is plenty
-                _fill_aa(albedo, uv[a0:a1], obj.bgr)
+                pts = plain[end - n : end].reshape(-1, 1, 2)
+                cv2.fillPoly(albedo, [pts], bgr, cv2.LINE_AA, _SHIFT)
 
 
 def _view_planes(cam: CameraModel, w: int, h: int) -> F64:
@@ -367,7 +389,8 @@ def _in_view(centres_cam: F64, radii: F64, planes: F64 | None) -> NDArray[np.boo
     Conservative: an object dropped here would draw nothing."""
     keep = centres_cam[:, 2] + radii > _NEAR_M
     if planes is not None:
-        keep &= np.all(centres_cam @ planes.T < radii[:, None], axis=1)
+        for distance in (centres_cam @ planes.T).T:
+            keep &= distance < radii
     return np.asarray(keep, dtype=np.bool_)
 
 
@@ -378,14 +401,70 @@ def _world_to_robot(xy_w: F64, pose: Pose) -> F64:
 
 
 def _homography_img_from_world(cam: CameraModel, pose: Pose) -> F64:
-    """3×3 H with pixel ~ H · (x_w, y_w, 1) for floor points (undistorted pinhole)."""
-    r_cw, t = cam.opencv_pose()
-    h_img_from_robot = cam.camera_matrix @ np.column_stack([r_cw[:, 0], r_cw[:, 1], t])
-    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-    robot_from_world = np.array(
-        [[c, s, -(c * pose.x_m + s * pose.y_m)], [-s, c, s * pose.x_m - c * pose.y_m], [0, 0, 1]]
+    """3×3 H with pixel ~ H · (x_w, y_w, 1) for floor points (undistorted pinhole).
+
+    Written out in scalars (`CameraModel.opencv_pose` and the camera matrix, then the pose):
+    numpy's small-array calls cost more than this arithmetic."""
+    ct, st = math.cos(cam.tilt_rad), math.sin(cam.tilt_rad)
+    cp, sp = math.cos(cam.pan_rad), math.sin(cam.pan_rad)
+    # rows of R_cam_from_robot: the camera's right, down and forward axes in the robot frame
+    right = (sp, -cp, 0.0)
+    forward = (ct * cp, ct * sp, -st)
+    down = (
+        forward[1] * right[2] - forward[2] * right[1],
+        forward[2] * right[0] - forward[0] * right[2],
+        forward[0] * right[1] - forward[1] * right[0],
     )
-    return np.asarray(h_img_from_robot @ robot_from_world, dtype=np.float64)
+    h_m = cam.height_m
+    # robot floor (x, y, 1) → camera: columns R[:, 0], R[:, 1] and t = −R · (0, 0, h)
+    cam_rows = [(a[0], a[1], -a[2] * h_m) for a in (right, down, forward)]
+    z = cam_rows[2]
+    img = (
+        [cam.fx_px * x + cam.cx_px * w for x, w in zip(cam_rows[0], z, strict=True)],
+        [cam.fy_px * y + cam.cy_px * w for y, w in zip(cam_rows[1], z, strict=True)],
+        list(z),
+    )
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    tx, ty = -(c * pose.x_m + s * pose.y_m), s * pose.x_m - c * pose.y_m
+    return np.array(
+        [[r[0] * c - r[1] * s, r[0] * s + r[1] * c, r[0] * tx + r[1] * ty + r[2]] for r in img]
+    )
+
+
+Rows = list[list[float]]  # a 3×3 matrix as nested lists, for scalar arithmetic
+
+
+def _band_matrix(world_from_img: Rows, texels_per_m: float, start_row: int) -> Rows:
+    """Texture pixel (x, y, 1) from (u, v − start_row, 1) of a band of image rows:
+    texture-from-floor (scale, pixel centres at half texels) · `world_from_img` · row shift."""
+    w0, w1, w2 = world_from_img
+    tex = [
+        [texels_per_m * a - 0.5 * b for a, b in zip(w0, w2, strict=True)],
+        [texels_per_m * a - 0.5 * b for a, b in zip(w1, w2, strict=True)],
+        list(w2),
+    ]
+    return [[r[0], r[1], r[2] + start_row * r[1]] for r in tex]
+
+
+def _texture_box(m: Rows, width_px: int, rows: int) -> tuple[list[float], list[float]]:
+    """Bounds (x, y minima and maxima) in the texture of the corners of a `rows` × `width_px`
+    band warped by `m` (the band's outer pixel edges)."""
+    xs, ys = [], []
+    for u in (-0.5, width_px - 0.5):
+        for v in (-0.5, rows - 0.5):
+            z = m[2][0] * u + m[2][1] * v + m[2][2]
+            xs.append((m[0][0] * u + m[0][1] * v + m[0][2]) / z)
+            ys.append((m[1][0] * u + m[1][1] * v + m[1][2]) / z)
+    return [min(xs), min(ys)], [max(xs), max(ys)]
+
+
+def _moved(m: Rows, offset: list[float]) -> Rows:
+    """`m` followed by a move of the texture origin to `offset` (x, y)."""
+    return [
+        [a - offset[0] * c for a, c in zip(m[0], m[2], strict=True)],
+        [b - offset[1] * c for b, c in zip(m[1], m[2], strict=True)],
+        list(m[2]),
+    ]
 
 
 def _row_levels(
@@ -395,18 +474,29 @@ def _row_levels(
     floor steps to the next column and the next row, at the centre column)."""
     m = world_from_img
     v = np.arange(cam.height_px + 1, dtype=np.float64)
-    u = cam.cx_px
-    hx, hy, hz = (m[i, 0] * u + m[i, 1] * v + m[i, 2] for i in range(3))
-    x, y = hx / hz, hy / hz  # the floor under (u, v) for v = 0 … H
-    xr = (hx[:-1] + m[0, 0]) / (hz[:-1] + m[2, 0])  # … and under (u + 1, v)
-    yr = (hy[:-1] + m[1, 0]) / (hz[:-1] + m[2, 0])
-    fu = np.hypot(xr - x[:-1], yr - y[:-1])
-    fv = np.hypot(np.diff(x), np.diff(y))
-    footprint = np.sqrt(fu * fv) / texel_m
-    with np.errstate(divide="ignore", invalid="ignore"):
-        level = np.floor(np.log2(np.maximum(footprint, 1e-9)) + 0.5)
-    level = np.nan_to_num(level, nan=n_levels - 1, posinf=n_levels - 1)
-    return np.asarray(np.clip(level, 0, n_levels - 1), dtype=np.int64)
+    hom = np.outer(m[:, 1], v) + (m[:, 0] * cam.cx_px + m[:, 2])[:, None]  # (u, v, 1) → floor
+    xy = hom[:2] / hom[2]  # the floor under (u, v) for v = 0 … H
+    right = (hom[:2, :-1] + m[:2, :1]) / (hom[2, :-1] + m[2, 0])  # … and under (u + 1, v)
+    du, dv = right - xy[:, :-1], xy[:, 1:] - xy[:, :-1]
+    area = np.sqrt((du * du).sum(axis=0) * (dv * dv).sum(axis=0)) / (texel_m * texel_m)
+    with np.errstate(divide="ignore", invalid="ignore"):  # beyond the horizon: nan
+        level = np.floor(0.5 * np.log2(np.maximum(area, 1e-18)) + 0.5)
+    level[~(level < n_levels - 1)] = n_levels - 1  # nan and too far: the coarsest level
+    return np.asarray(np.maximum(level, 0), dtype=np.int64)
+
+
+def _inverse3(m: F64) -> F64:
+    """The inverse of a 3×3 matrix by its adjugate (numpy's LAPACK call costs more)."""
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    cof = (e * i - f * h, f * g - d * i, d * h - e * g)
+    det = a * cof[0] + b * cof[1] + c * cof[2]
+    adjugate = [
+        [cof[0], c * h - b * i, b * f - c * e],
+        [cof[1], a * i - c * g, c * d - a * f],
+        [cof[2], b * g - a * h, a * e - b * d],
+    ]
+    inverse: F64 = np.array(adjugate, dtype=np.float64) / det
+    return inverse
 
 
 def _clip_near(poly_r: F64, depth: F64) -> F64:
@@ -424,40 +514,58 @@ def _clip_near(poly_r: F64, depth: F64) -> F64:
     return np.array(out).reshape(-1, 2)
 
 
-def _fill_aa(albedo: U8, uv: F64, bgr: tuple[int, int, int]) -> None:
-    """Fill a polygon with OpenCV's anti-aliased edges, straight into `albedo`."""
-    if not np.all(np.isfinite(uv)):
-        return
-    shift = 4
-    pts = np.round(np.clip(uv, -(2.0**20), 2.0**20) * (1 << shift)).astype(np.int32)
-    cv2.fillPoly(albedo, [pts.reshape(-1, 1, 2)], bgr, cv2.LINE_AA, shift)
-
-
-def _fill_coverage(
-    albedo: U8, uv: F64, inset: F64, lo: F64, hi: F64, bgr: tuple[int, int, int]
-) -> None:
-    """Blend a filled polygon into `albedo` with its exact-ish area coverage. `inset`: each
-    vertex's move half a (supersampled) pixel inwards (`_half_pixel_inwards`); `lo`, `hi`:
-    the polygon's bounding box."""
-    h, w = albedo.shape[:2]
-    lo_u, lo_v, hi_u, hi_v = float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
-    if not (math.isfinite(lo_u) and math.isfinite(lo_v)):
-        return
-    if lo_u > w or lo_v > h or hi_u < -1 or hi_v < -1:
-        return
-    u0, v0 = max(math.floor(lo_u), 0), max(math.floor(lo_v), 0)
-    u1 = min(math.ceil(min(hi_u, 2.0**20)) + 1, w)
-    v1 = min(math.ceil(min(hi_v, 2.0**20)) + 1, h)
-    if u0 >= u1 or v0 >= v1:
-        return
-    size = max(u1 - u0, v1 - v0)
-    shift = 4
-    f = 8 if size < 24 else 4 if size < 96 else 2 if size < 320 else 1  # supersampling
-    local = ((uv - (u0 - 0.5, v0 - 0.5)) * f - 0.5 + inset) * (1 << shift)
-    canvas = np.zeros(((v1 - v0) * f, (u1 - u0) * f), np.uint8)
-    cv2.fillPoly(
-        canvas, [np.round(local).astype(np.int32).reshape(-1, 1, 2)], 255, cv2.LINE_8, shift
+def _concat_ranges(starts: NDArray[np.intp], counts: NDArray[np.intp]) -> NDArray[np.intp]:
+    """The indices starts[0] … starts[0] + counts[0] − 1, starts[1] …, concatenated."""
+    first = np.cumsum(counts) - counts  # where each range starts in the output
+    return np.asarray(
+        np.arange(int(counts.sum())) + np.repeat(starts - first, counts), dtype=np.intp
     )
+
+
+def _coverage_boxes(
+    lo: tuple[F64, F64], hi: tuple[F64, F64], w: int, h: int
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.bool_]]:
+    """Per polygon (pixel bounds `lo` = (u, v) minima and `hi` = maxima): its box
+    (u0, v0, u1, v1) clipped to the image, the supersampling factor of its coverage fill,
+    and whether the box is a drawable one."""
+    finite = np.isfinite(lo[0]) & np.isfinite(lo[1])
+    boxes = np.empty((len(finite), 4), np.intp)
+    for axis, limit in ((0, w), (1, h)):
+        boxes[:, axis] = np.maximum(np.floor(np.where(finite, lo[axis], 0.0)), 0)
+        stop = np.ceil(np.where(finite, np.minimum(hi[axis], 2.0**20), 0.0)) + 1
+        boxes[:, axis + 2] = np.minimum(stop, limit)
+    extent_u, extent_v = boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1]
+    boxed = finite & (extent_u > 0) & (extent_v > 0)
+    size = np.maximum(extent_u, extent_v)
+    factors = np.where(size < 24, 8, np.where(size < 96, 4, np.where(size < 320, 2, 1)))
+    return boxes, factors.astype(np.intp), np.asarray(boxed, dtype=np.bool_)
+
+
+_SHIFT = 4  # OpenCV's fixed-point bits for polygon vertices
+
+
+def _coverage_points(
+    uv: F64, inset: F64, origin: NDArray[np.intp], factor: NDArray[np.intp]
+) -> NDArray[np.int32]:
+    """Vertices in the supersampled canvases of their boxes (`origin` = (u0, v0) and the
+    supersampling `factor` per vertex), moved `inset` inwards, in 1/16 canvas pixels."""
+    local = ((uv - (origin - 0.5)) * factor[:, None] - 0.5 + inset) * (1 << _SHIFT)
+    return np.round(local).astype(np.int32)
+
+
+def _aa_points(uv: F64) -> NDArray[np.int32]:
+    """Image vertices in 1/16 pixels for OpenCV's anti-aliased fill."""
+    return np.round(np.clip(uv, -(2.0**20), 2.0**20) * (1 << _SHIFT)).astype(np.int32)
+
+
+def _blend_coverage(
+    albedo: U8, pts: NDArray[np.int32], box: list[int], f: int, bgr: tuple[int, int, int]
+) -> None:
+    """Blend a filled polygon into `albedo` with its exact-ish area coverage: `pts` from
+    `_coverage_points`, filled in box (u0, v0, u1, v1) supersampled `f` times and averaged."""
+    u0, v0, u1, v1 = box
+    canvas = np.zeros(((v1 - v0) * f, (u1 - u0) * f), np.uint8)
+    cv2.fillPoly(canvas, [pts.reshape(-1, 1, 2)], 255, cv2.LINE_8, _SHIFT)
     alpha = (
         canvas if f == 1 else cv2.resize(canvas, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA)
     )
@@ -483,13 +591,9 @@ def _cyclic_steps(
 
 
 def _half_pixel_inwards(
-    uv: F64,
-    to_prev: NDArray[np.intp],
-    to_next: NDArray[np.intp],
-    starts: NDArray[np.intp],
-    sizes: NDArray[np.intp],
+    uv: F64, to_prev: NDArray[np.intp], to_next: NDArray[np.intp], sizes: NDArray[np.intp]
 ) -> F64:
-    """For polygons concatenated in `uv` (`starts`, `sizes`; `_cyclic_steps` to each vertex's
+    """For polygons concatenated in `uv` (`sizes`; `_cyclic_steps` to each vertex's
     neighbours), each vertex's move half a pixel inwards along the normal of its neighbours'
     chord. OpenCV fills every pixel from round(x_left) to round(x_right) on a scanline, half
     a pixel more on each side than pixel centres inside; the move does not change under the
@@ -500,10 +604,13 @@ def _half_pixel_inwards(
     tx, ty = x[nxt] - x[prev], y[nxt] - y[prev]
     length = np.sqrt(tx * tx + ty * ty)
     length[~(length > 0)] = 1.0
+    starts = np.cumsum(sizes) - sizes
     area2 = np.add.reduceat(x * y[nxt] - y * x[nxt], starts) if len(uv) else np.zeros(0)
     outwards = np.repeat(np.where(area2 > 0, -0.5, 0.5), sizes)  # (ty, -tx) if area > 0
     k = outwards / length
-    return np.column_stack([k * ty, -k * tx])
+    move = np.empty_like(uv)
+    move[:, 0], move[:, 1] = k * ty, -k * tx
+    return move
 
 
 def _light_map(site: Site, rng: np.random.Generator, o: RenderOptions) -> tuple[F32, F32]:
