@@ -138,6 +138,10 @@ class PhotometricSensor:
             for name in ("albedo", "gain", "out", "blur", "sigma", "noise")
         }
         self._buffers["clean"] = np.empty(full, np.uint8)
+        # the chroma suppression's mix: keep · I + (1 − keep) · (each row the BGR luma weights)
+        luma = np.array([0.114, 0.587, 0.299], np.float32)
+        self._identity = np.eye(3)
+        self._luma_rows = np.ones((3, 1)) * luma
 
     @property
     def low_size(self) -> tuple[int, int]:
@@ -237,8 +241,7 @@ class PhotometricSensor:
         the int16 frame (1/32 DN)."""
         p = self.params
         keep = 1 - p.chroma_suppression * strength
-        luma = np.array([0.114, 0.587, 0.299], np.float32)  # BGR
-        mix = (keep * np.eye(3) + (1 - keep) * np.ones((3, 1)) * luma).astype(np.float32)
+        mix = (keep * self._identity + (1 - keep) * self._luma_rows).astype(np.float32)
         b = self._buffers
         out = cv2.transform(out, mix, dst=b["blur"] if out is b["out"] else b["out"])
         blot = self._chroma_bank[int(rng.integers(len(self._chroma_bank)))]

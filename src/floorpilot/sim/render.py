@@ -139,6 +139,7 @@ class Renderer:
             _distortion_maps(camera, self.sensor.low_size) if camera.has_distortion else None
         )
         self._albedo = np.empty((camera.height_px, camera.width_px, 3), np.uint8)
+        self._light_frames = _light_frames(o.light_texel_m, self.sensor.low_size, camera)
         self._sqrt_albedo = np.empty((camera.height_px, camera.width_px, 3), np.float32)
 
     @property
@@ -181,9 +182,7 @@ class Renderer:
                 borderMode=cv2.BORDER_REPLICATE,
             )
             irr_low = cv2.remap(irr_low, *low, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        lw, lh = self.sensor.low_size
-        metered = cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
-        squares = np.square(metered, dtype=np.float32).reshape(-1, 3)
+        squares = np.square(self._metered(sqrt_albedo), dtype=np.float32).reshape(-1, 3)
         weighted = float((irr_low.reshape(1, -1) @ squares).sum())  # Σ albedo · irradiance
         scene_mean = weighted / (squares.size * 255**2)
         exposure = self.sensor.expose(scene_mean, lux, rng)
@@ -201,6 +200,16 @@ class Renderer:
             if decoded is not None:
                 image = decoded
         return RenderedFrame(image, exposure, self.site, self.camera.with_pan(pan_rad), pose, lux)
+
+    def _metered(self, sqrt_albedo: U8 | F32) -> U8 | F32:
+        """The pixels the exposure meters: nearest neighbours at the sensor's low resolution
+        (every 4th row and column, a view, where the sizes divide exactly)."""
+        lw, lh = self.sensor.low_size
+        h, w = sqrt_albedo.shape[:2]
+        step = w // lw
+        if step * lw == w and step * lh == h:  # what INTER_NEAREST picks, without a copy
+            return sqrt_albedo[::step, ::step]
+        return cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
 
     def _float_albedo(self, sqrt_albedo: U8 | F32) -> F32:
         """`sqrt_albedo` as float32 (into a reused buffer where it is uint8)."""
@@ -252,16 +261,12 @@ class Renderer:
         """A light map as the camera sees it, at the sensor's low resolution (H/4, W/4).
         One channel per map: OpenCV warps single-channel float images several times faster
         than two-channel ones."""
-        t = self.options.light_texel_m
-        lw, lh = self.sensor.low_size
-        qx, qy = self.camera.width_px / lw, self.camera.height_px / lh
-        tex_from_world = np.array([[1 / t, 0, -0.5], [0, 1 / t, -0.5], [0, 0, 1.0]])
-        img_from_low = np.array([[qx, 0, (qx - 1) / 2], [0, qy, (qy - 1) / 2], [0, 0, 1.0]])
+        tex_from_world, img_from_low = self._light_frames
         m = tex_from_world @ world_from_img @ img_from_low
         return cv2.warpPerspective(
             light_map,
             m,
-            (lw, lh),
+            self.sensor.low_size,
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
             borderMode=cv2.BORDER_REPLICATE,
         )
@@ -363,6 +368,18 @@ class Renderer:
             else:  # sheets and clutter: OpenCV's anti-aliased fill (edges ±0.5 px) is plenty
                 pts = plain[end - n : end].reshape(-1, 1, 2)
                 cv2.fillPoly(albedo, [pts], bgr, cv2.LINE_AA, _SHIFT)
+
+
+def _light_frames(
+    light_texel_m: float, low_size: tuple[int, int], camera: CameraModel
+) -> tuple[F64, F64]:
+    """(light-map texel from floor, full-resolution pixel from low-resolution pixel)."""
+    t = light_texel_m
+    lw, lh = low_size
+    qx, qy = camera.width_px / lw, camera.height_px / lh
+    tex_from_world = np.array([[1 / t, 0, -0.5], [0, 1 / t, -0.5], [0, 0, 1.0]])
+    img_from_low = np.array([[qx, 0, (qx - 1) / 2], [0, qy, (qy - 1) / 2], [0, 0, 1.0]])
+    return tex_from_world, img_from_low
 
 
 def _view_planes(cam: CameraModel, w: int, h: int) -> F64:
