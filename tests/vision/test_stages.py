@@ -23,6 +23,7 @@ from floorpilot.vision.blobs import (
     find_colour_blobs,
     reclose,
     split_merged,
+    split_rows,
 )
 from floorpilot.vision.circles import deviation_allowed_px, lateral_radius_m, ring_from_fit
 from floorpilot.vision.ellipses import (
@@ -555,13 +556,52 @@ def test_a_lone_far_large_circle_finds_its_washed_out_small_one(monkeypatch):
     not without the partner search)."""
     import floorpilot.vision.pipeline as pipeline
 
-    small_m, large_m = (3.9, 0.05), (3.9, 0.3)
-    frame = _far_pair_frame(small_m, large_m, small_bgr=(150, 145, 175))
-    (path,) = [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"]
-    assert path.kind.value == "path"
-    small, large = path.circles
-    assert small.size is CircleSize.SMALL
-    assert math.dist(small.ground_m, small_m) < 0.06
-    assert math.dist(large.ground_m, large_m) < 0.06
-    monkeypatch.setattr(pipeline, "_lone_large", lambda *args: [])
-    assert [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"] == []
+    # side by side, and along the view (the small circle's ink then touches the large one's)
+    for small_m, large_m in (((3.9, 0.05), (3.9, 0.3)), ((3.95, -0.2), (4.2, -0.2))):
+        frame = _far_pair_frame(small_m, large_m, small_bgr=(150, 145, 175))
+        with monkeypatch.context() as m:
+            m.setattr(pipeline, "_lone_large", lambda *args: [])
+            assert [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"] == []
+        (path,) = [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"]
+        assert path.kind.value == "path"
+        small, large = path.circles
+        assert small.size is CircleSize.SMALL
+        assert math.dist(small.ground_m, small_m) < 0.06
+        assert math.dist(large.ground_m, large_m) < 0.06
+
+
+def test_split_rows_cuts_an_evenly_inked_far_pair_at_its_weakest_row():
+    """Evenly inked (no weaker cores for `split_merged`), joined by a faint seam row."""
+    h, w = 40, 120
+    large = drawn_ellipse(60, 14, 22, 2.4, 0, (w, h)) > 0
+    small = drawn_ellipse(55, 19, 11, 1.5, 0, (w, h)) > 0
+    seam = np.zeros((h, w), bool)
+    seam[17, 50:62] = True
+    sat = np.where(large | small, 200, np.where(seam, 60, 0)).astype(np.uint8)
+    frame = cv2.cvtColor(
+        np.dstack([np.zeros_like(sat), sat, np.full_like(sat, 200)]), cv2.COLOR_HSV2BGR
+    )
+    mask = (large | small | seam).astype(np.uint8)
+    n, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    assert n == 2
+    x, y, bw, bh, _ = (int(v) for v in stats[1])
+    cand = _measure(
+        np.ascontiguousarray(mask[y : y + bh, x : x + bw]), stats[1], "red", (0, 0), (w, h)
+    )
+    assert split_merged(cand, frame, False, (w, h), t_min_area_px=20) == []
+    top, bottom = sorted(
+        split_rows(cand, frame, False, (w, h), t_min_area_px=20),
+        key=lambda c: c.blob.centroid_px[1],
+    )
+    assert top.blob.area_px == large.sum()
+    assert bottom.blob.area_px == small.sum()
+    assert top.blob.centroid_px[1] == pytest.approx(14, abs=0.05)
+    assert bottom.blob.centroid_px[1] == pytest.approx(19, abs=0.05)
+    one = _measure(
+        np.ascontiguousarray(large[6:23, 30:91].astype(np.uint8)),
+        np.array([30, 6, 61, 17, int(large.sum())]),
+        "red",
+        (0, 0),
+        (w, h),
+    )
+    assert split_rows(one, frame, False, (w, h), t_min_area_px=20) == []  # one ellipse: no seam

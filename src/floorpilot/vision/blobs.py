@@ -353,6 +353,46 @@ def split_merged(
     return []
 
 
+def split_rows(
+    cand: BlobCandidate,
+    frame: Image,
+    by_value: bool,
+    image_size_px: tuple[int, int],
+    *,
+    t_min_area_px: int,
+) -> list[BlobCandidate]:
+    """The two circles of a far pair seen along the view, joined across a blurred seam:
+    both image as flat ellipses, one above the other, so the seam is the row between them
+    whose ink is weakest. The blob is cut there when each side has a row at least twice as
+    strongly inked; [] when no row separates it (or a side is under T/2)."""
+    u0, v0, u1, v1 = cand.blob.bbox_px
+    if v1 - v0 < 4:
+        return []
+    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
+    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
+    strength = (255 - hsv[..., 2] if by_value else hsv[..., 1]).astype(np.float64)
+    rows = (strength * (cand.mask > 0)).sum(axis=1)
+    inner = np.arange(1, len(rows) - 1)
+    seams = [r for r in inner if 2 * rows[r] <= min(rows[:r].max(), rows[r + 1 :].max())]
+    if not seams:
+        return []
+    seam = min(seams, key=lambda r: rows[r])
+    parts: list[BlobCandidate] = []
+    for lo, hi in ((0, seam), (seam + 1, len(rows))):
+        part = np.zeros_like(cand.mask)
+        part[lo:hi] = cand.mask[lo:hi] > 0
+        area = int(part.sum())
+        if area < t_min_area_px // 2:
+            return []
+        x, y, w, h = cv2.boundingRect(part)
+        sub = np.ascontiguousarray(part[y : y + h, x : x + w])
+        if _components(sub)[0] != 2:  # a side in pieces is not one circle
+            return []
+        row = np.array([x, y, w, h, area], np.int32)
+        parts.append(_measure(sub, row, cand.blob.colour, (u0, v0), image_size_px))
+    return parts
+
+
 def _watershed_labels(crop: Image, labels: Image, seeds: list[int]) -> NDArray[np.int32]:
     """Seed k+1 of the crop's pixels, by a watershed that only the seeds flood: the caller
     keeps the blob's pixels, so a background marker (which floods weakly inked rims of thin

@@ -52,6 +52,15 @@ def _window(
     return int(u0), int(v0), int(u1), int(v1)
 
 
+def _erase(ink: Image, ring: Ring, offset: tuple[int, int]) -> None:
+    """Clear the ring's own ellipse, a pixel wider all round, from the crop's ink."""
+    b = ring.blob
+    cu, cv = b.centroid_px[0] - offset[0], b.centroid_px[1] - offset[1]
+    axes = (round(b.axes_px[0] / 2 + 1), round(b.axes_px[1] / 2 + 1))
+    centre = (round(cu), round(cv))
+    cv2.ellipse(ink, centre, axes, math.degrees(b.angle_rad), 0, 360, 0, -1)
+
+
 def find_partners(
     lone: list[Ring],
     frame: Image,
@@ -72,6 +81,7 @@ def find_partners(
         u0, v0, u1, v1 = box
         crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
         ink = ((label_image(to_hsv(crop), thr) & thr.bit(large.blob.colour)) > 0).astype(np.uint8)
+        _erase(ink, large, (u0, v0))  # a small circle along the view touches it there
         n, _, stats, centroids = cv2.connectedComponentsWithStats(ink, connectivity=8)
         pieces = [i for i in range(1, n) if stats[i, 4] >= _MIN_PIECE_PX]
         if not pieces:

@@ -31,6 +31,7 @@ from floorpilot.vision.blobs import (
     find_blobs,
     find_colour_blobs,
     split_merged,
+    split_rows,
 )
 from floorpilot.vision.check import check_frame
 from floorpilot.vision.circles import expected_width_px, reclosed, rings_of
@@ -376,9 +377,13 @@ def _detect_floorpilot(
         for c in in_line:
             # circles in line that blur or the closing joined: split and retry
             by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
-            parts = split_merged(c, frame, by_value, (w, h), t_min_area_px=t_min)
-            part_rings = rings_of(parts, camera, config, noisy=thr.noisy) if parts else []
-            found = [r for r in part_rings if isinstance(r, Ring)]
+            found: list[Ring] = []
+            for splitter in (split_merged, split_rows):  # by ink cores, else weakest row
+                parts = splitter(c, frame, by_value, (w, h), t_min_area_px=t_min)
+                part_rings = rings_of(parts, camera, config, noisy=thr.noisy) if parts else []
+                found = [r for r in part_rings if isinstance(r, Ring)]
+                if len(found) >= 2:
+                    break
             if len(found) >= 2:
                 rings.extend(found)
             else:
