@@ -62,9 +62,9 @@ def test_tracking_does_not_check_a_known_path_pair_again(monkeypatch):
     checked: list[PatternKind] = []
     real = pipeline.complete_triples
 
-    def spy(groupings, *args):  # type: ignore[no-untyped-def]
+    def spy(groupings, *args, **kwargs):  # type: ignore[no-untyped-def]
         checked.extend(g.kind for g in groupings)
-        return real(groupings, *args)
+        return real(groupings, *args, **kwargs)
 
     monkeypatch.setattr(pipeline, "complete_triples", spy)
     tracked = pipeline.detect(image, config, previous=full)

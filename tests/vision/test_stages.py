@@ -605,3 +605,19 @@ def test_split_rows_cuts_an_evenly_inked_far_pair_at_its_weakest_row():
         (w, h),
     )
     assert split_rows(one, frame, False, (w, h), t_min_area_px=20) == []  # one ellipse: no seam
+
+
+def test_flat_blobs_are_allowed_a_rougher_outline_but_a_flat_rectangle_is_no_ellipse():
+    """Rendered circles five to eight times as wide as high measured up to 1.4 times the
+    allowance of round blobs; a rectangle as flat still deviates by more."""
+    flat = deviation_allowed_px(12.0)
+    assert deviation_allowed_px(12.0, 30.0) == pytest.approx(flat)  # elongation 2.5
+    assert deviation_allowed_px(12.0, 54.0) == pytest.approx(1.2 * flat)  # 4.5
+    assert deviation_allowed_px(12.0, 72.0) == pytest.approx(1.4 * flat)  # 6
+    assert deviation_allowed_px(12.0, 120.0) == pytest.approx(1.4 * flat)  # no further
+    box = np.zeros((100, 200), np.uint8)
+    cv2.rectangle(box, (62, 43), (138, 57), 255, -1)
+    (rect,), _ = find_blobs(box, "red", t_min_area_px=10)
+    major, minor = rect.blob.axes_px
+    assert major / minor > 4.5
+    assert ellipse_deviation_px(rect) > deviation_allowed_px(minor, major)

@@ -142,3 +142,35 @@ def test_the_detector_drops_a_pattern_with_no_paper_round_it_unless_told_not_to(
     assert [p.kind for p in detect(_path_scene(beige, paper=False), painted).patterns] == [
         PatternKind.PATH
     ]
+
+
+def test_a_third_circle_without_paper_round_it_is_a_floor_motif():
+    """A path pattern on its sheet, and a disc of the floor's own motif one spacing beyond
+    its large circle: that disc is no home's third circle."""
+    beige = (120, 170, 200)
+    frame = np.full((480, 640, 3), beige, np.uint8)
+    corners = [(0.95, -0.15), (0.95, 0.15), (1.42, 0.15), (1.42, -0.15)]  # ends before 1.55
+    uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
+    cv2.fillPoly(frame, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
+    small, large, motif = (1.05, 0.0), (1.3, 0.0), (1.55, 0.0)
+    for centre, r in ((small, 0.05), (large, 0.10), (motif, 0.05)):
+        _draw(frame, centre, r, RED)
+    rings = (_ring(*small, CircleSize.SMALL), _ring(*large, CircleSize.LARGE))
+    pair = Grouping(PatternKind.PATH, "red", rings, None, 0.9)
+    median_v = float(np.median(cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)[..., 2]))
+    (home,) = complete_triples([pair], frame, _thresholds(), CFG.patterns, CAMERA)
+    assert home.kind is PatternKind.HOME  # without the paper test
+    (kept,) = complete_triples(
+        [pair], frame, _thresholds(), CFG.patterns, CAMERA, paper=(median_v, 0.02)
+    )
+    assert kept is pair
+    sheet = frame.copy()  # the same third circle printed on the sheet: a home
+    wide = [(0.95, -0.15), (0.95, 0.15), (1.70, 0.15), (1.70, -0.15)]
+    uv = CAMERA.ground_to_pixel(np.array(wide)).uv_px
+    cv2.fillPoly(sheet, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
+    for centre, r in ((small, 0.05), (large, 0.10), (motif, 0.05)):
+        _draw(sheet, centre, r, RED)
+    (done,) = complete_triples(
+        [pair], sheet, _thresholds(), CFG.patterns, CAMERA, paper=(median_v, 0.02)
+    )
+    assert done.kind is PatternKind.HOME

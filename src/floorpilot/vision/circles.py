@@ -73,10 +73,18 @@ def expected_width_px(uv: NDArray[np.float64], camera: CameraModel) -> NDArray[n
     return np.asarray(top * (1 - fv) + bottom * fv, dtype=np.float64)
 
 
-def deviation_allowed_px(minor_px: float) -> float:
-    """Largest outline deviation from the moment ellipse for a blob of this minor axis: thin
-    far ellipses are jagged by their pixels; a rectangle or strip deviates by 3 px or more."""
-    return 1.2 + 4.0 / max(minor_px, 1.0)
+def deviation_allowed_px(minor_px: float, major_px: float | None = None) -> float:
+    """Largest outline deviation from the moment ellipse for a blob of these axes: thin far
+    ellipses are jagged by their pixels, and the more so the flatter they are (an outline
+    pixel off near the pointed ends of a 66 × 12 px ellipse is far off its rim); a
+    rectangle or strip deviates by 3 px or more. The allowance grows by up to 40 % from an
+    elongation of 3 to one of 6: real circles 5–8 times as wide as high measured up to 1.4
+    times the flat allowance (99th percentile), most clutter well under it anyway."""
+    flat = 1.2 + 4.0 / max(minor_px, 1.0)
+    if major_px is None:
+        return flat
+    elongation = major_px / max(minor_px, 1.0)
+    return flat * (1.0 + 0.4 * min(max((elongation - 3.0) / 3.0, 0.0), 1.0))
 
 
 def size_class(radius_m: float, config: Config) -> CircleSize | None:
@@ -133,7 +141,8 @@ def rings_of(
                 continue
             c = cands[i]
             # a dark frame's high gain roughens outlines: allow half as much again
-            allowed = deviation_allowed_px(c.blob.axes_px[1]) * (1.5 if noisy else 1.0)
+            major, minor = c.blob.axes_px
+            allowed = deviation_allowed_px(minor, major) * (1.5 if noisy else 1.0)
             deviation = deviations[i]
             if deviation > allowed:
                 out[i] = BlobRejection.NOT_ELLIPSE

@@ -400,7 +400,13 @@ def _detect_floorpilot(
         if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
             lenient = lenient or _coarse_thresholds(thr, config)
             g = known + complete_triples(
-                fresh, frame, lenient, config.patterns, camera, config.detector.min_score
+                fresh,
+                frame,
+                lenient,
+                config.patterns,
+                camera,
+                config.detector.min_score,
+                paper=(thr.median_v, config.detector.paper_min),
             )
         g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min)
         rg += unprinted
@@ -425,7 +431,10 @@ def _lone_large(
     return [
         r
         for r in rings
-        if r.size is CircleSize.LARGE and id(r) not in used and math.hypot(*r.ground_m) >= least_m
+        if r.size is CircleSize.LARGE
+        and id(r) not in used
+        and not r.blob.touches_edge  # a cut circle is too weak a start
+        and math.hypot(*r.ground_m) >= least_m
     ]
 
 

@@ -28,7 +28,7 @@ from floorpilot.vision.group import Grouping, Ring
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 
-__all__ = ["complete_triples", "paper_share", "third_circle"]
+__all__ = ["complete_triples", "on_paper", "paper_share", "third_circle"]
 
 Image = NDArray[Any]
 _RIM_POINTS = 24
@@ -102,10 +102,14 @@ def complete_triples(
     patterns: PatternsConfig,
     camera: CameraModel,
     min_score: float = 0.0,
+    paper: tuple[float, float] | None = None,
 ) -> list[Grouping]:
     """Each whole (not `partial`) path pair whose third circle of a home or destination shows
     in the frame, as that home or destination; every other grouping as it is. A completion
-    scoring under `min_score` (`detector.min_score`) is not taken: the pair stays a path."""
+    scoring under `min_score` (`detector.min_score`) is not taken: the pair stays a path.
+    With `paper` = (the frame's median V, `detector.paper_min`), the third circle must have
+    paper round it too (`on_paper`): a floor's own motif disc one spacing beyond a path
+    pattern's sheet is not its third circle."""
     out = []
     r_small, r_large = patterns.small_diameter_m / 2, patterns.large_diameter_m / 2
     for g in groupings:
@@ -120,7 +124,7 @@ def complete_triples(
             (PatternKind.DESTINATION, (2 * sx - lx, 2 * sy - ly), r_large, CircleSize.LARGE),
         ):
             third = third_circle(frame, thr, g.colour, centre, radius, size, camera)
-            if third is None:
+            if third is None or (paper is not None and not on_paper(third, frame, camera, *paper)):
                 continue
             middle, end = (large, small) if kind is PatternKind.HOME else (small, large)
             tail, head = sorted((end, third), key=lambda r: math.hypot(*r.ground_m))
@@ -166,3 +170,14 @@ def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel)
             )
             best = share if best is None else max(best, share)
     return 1.0 if best is None else best
+
+
+def on_paper(
+    ring: Ring, frame: Image, camera: CameraModel, median_v: float, paper_min: float
+) -> bool:
+    """Whether one circle has paper round it (`paper_share` of it alone ≥ `paper_min`);
+    always true with `paper_min` 0 or an unmeasured median."""
+    if paper_min <= 0 or median_v >= 255:
+        return True
+    alone = Grouping(PatternKind.PATH, ring.blob.colour, (ring,), None, 1.0)
+    return paper_share(alone, frame, median_v, camera) >= paper_min
