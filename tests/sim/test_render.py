@@ -11,7 +11,7 @@ import pytest
 from floorpilot.config import Distortion, load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import Circle, PatternKind, PatternPose, layout_pattern
-from floorpilot.sim import render
+from floorpilot.sim import scenedraw
 from floorpilot.sim.optics import LIGHT_CLASSES, LightClass
 from floorpilot.sim.render import Renderer, RenderOptions
 from floorpilot.sim.site import FloorKind, Pose, Route, Site
@@ -203,7 +203,7 @@ def test_culling_whole_objects_changes_no_pixel(monkeypatch):
         pose = Pose(x - back * math.cos(heading), y - back * math.sin(heading), heading)
         views.append((pose, float(rng.uniform(-0.8, 0.8))))
     culled = [renderer.render(p, pan, 900.0, np.random.default_rng(0)).image for p, pan in views]
-    monkeypatch.setattr(render, "_in_view", lambda centres, *_: np.ones(len(centres), bool))
+    monkeypatch.setattr(scenedraw, "_in_view", lambda centres, *_: np.ones(len(centres), bool))
     for (pose, pan), image in zip(views, culled, strict=True):
         drawn_all = renderer.render(pose, pan, 900.0, np.random.default_rng(0)).image
         assert np.array_equal(image, drawn_all)
