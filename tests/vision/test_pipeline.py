@@ -8,7 +8,7 @@ from pathlib import Path
 from hypothesis import given
 from hypothesis import strategies as st
 
-from floorpilot.vision.pipeline import _merge_boxes
+from floorpilot.vision.coarse import merge_boxes
 
 box = st.tuples(
     st.integers(0, 600), st.integers(0, 440), st.integers(1, 80), st.integers(1, 60)
@@ -21,7 +21,7 @@ def _overlap(a: tuple[int, ...], b: tuple[int, ...]) -> bool:
 
 @given(st.lists(box, max_size=40))
 def test_merged_boxes_cover_every_box_and_never_overlap(boxes):
-    merged = _merge_boxes(boxes)
+    merged = merge_boxes(boxes)
     assert len(merged) <= len(boxes)
     for i, a in enumerate(merged):
         assert all(not _overlap(a, b) for b in merged[i + 1 :])
@@ -38,18 +38,19 @@ def test_merged_boxes_cover_every_box_and_never_overlap(boxes):
 
 def test_a_chain_of_overlaps_becomes_one_region():
     boxes = [(0, 0, 10, 10), (10, 10, 20, 20), (20, 20, 30, 30), (100, 100, 110, 110)]
-    assert sorted(_merge_boxes(boxes)) == [(0, 0, 30, 30), (100, 100, 110, 110)]
+    assert sorted(merge_boxes(boxes)) == [(0, 0, 30, 30), (100, 100, 110, 110)]
 
 
 def test_boxes_that_overlap_only_after_a_merge_are_merged():
     # (0,0,10,10)+(5,5,40,12) span to x 40, which then overlaps (35,0,45,3)
     boxes = [(0, 0, 10, 10), (5, 5, 40, 12), (35, 0, 45, 3)]
-    assert _merge_boxes(boxes) == [(0, 0, 45, 12)]
+    assert merge_boxes(boxes) == [(0, 0, 45, 12)]
 
 
 def test_tracking_does_not_check_a_known_path_pair_again(monkeypatch):
     import cv2
 
+    import floorpilot.vision.per_colour as per_colour
     import floorpilot.vision.pipeline as pipeline
     from floorpilot.config import load_config
     from floorpilot.patterns.layout import PatternKind
@@ -60,13 +61,13 @@ def test_tracking_does_not_check_a_known_path_pair_again(monkeypatch):
     full = pipeline.detect(image, config)
     assert any(p.kind is PatternKind.PATH for p in full.patterns)
     checked: list[PatternKind] = []
-    real = pipeline.complete_triples
+    real = per_colour.complete_triples
 
     def spy(groupings, *args, **kwargs):  # type: ignore[no-untyped-def]
         checked.extend(g.kind for g in groupings)
         return real(groupings, *args, **kwargs)
 
-    monkeypatch.setattr(pipeline, "complete_triples", spy)
+    monkeypatch.setattr(per_colour, "complete_triples", spy)
     tracked = pipeline.detect(image, config, previous=full)
     assert tracked.tracked
     assert PatternKind.PATH not in checked  # each path pair sits where the last frame had one
@@ -105,8 +106,8 @@ def test_tracking_falls_back_to_the_whole_frame_when_circles_moved_out_of_reach(
 
 def test_a_circle_at_a_region_border_is_cut():
     from floorpilot.patterns.layout import CircleSize, PatternKind
-    from floorpilot.vision.pipeline import _cut_by_region
     from floorpilot.vision.result import DetectedCircle, DetectedPattern, FrameResult
+    from floorpilot.vision.tracking import _cut_by_region
 
     def result(bbox: tuple[int, int, int, int]) -> FrameResult:
         c = DetectedCircle(
@@ -127,7 +128,7 @@ def test_a_circle_at_a_region_border_is_cut():
 @given(st.lists(st.tuples(st.floats(0, 30), st.floats(0, 30)), max_size=40))
 def test_dedupe_keeps_the_first_of_blobs_within_a_pixel(points):
     from floorpilot.vision.blobs import BlobCandidate
-    from floorpilot.vision.pipeline import _dedupe
+    from floorpilot.vision.per_colour import _dedupe
     from floorpilot.vision.result import Blob
 
     cands = [

@@ -17,13 +17,10 @@ from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision import detect as floorpilot_detect
 from floorpilot.vision.blobs import (
     RimCut,
-    _measure,
-    _percentiles,
     find_blobs,
     find_colour_blobs,
+    measure_component,
     reclose,
-    split_merged,
-    split_rows,
 )
 from floorpilot.vision.circles import deviation_allowed_px, lateral_radius_m, ring_from_fit
 from floorpilot.vision.ellipses import (
@@ -46,6 +43,7 @@ from floorpilot.vision.segment import (
     paper_thresholds,
     to_hsv,
 )
+from floorpilot.vision.split import _percentiles, split_merged, split_rows
 
 CFG = load_config()
 
@@ -465,7 +463,7 @@ def test_split_merged_gives_thin_far_circles_their_whole_rims():
     assert n == 2  # one blob: the seam is inked
     x, y, bw, bh, area = (int(v) for v in stats[1])
     crop = np.ascontiguousarray((labels[y : y + bh, x : x + bw] == 1).astype(np.uint8))
-    cand = _measure(crop, stats[1], "red", (0, 0), (w, h))
+    cand = measure_component(crop, stats[1], "red", (0, 0), (w, h))
     parts = split_merged(cand, frame, False, (w, h), t_min_area_px=20)
     assert len(parts) == 2
     top, bottom = sorted(parts, key=lambda c: c.blob.centroid_px[1])
@@ -554,13 +552,13 @@ def test_a_lone_far_large_circle_finds_its_washed_out_small_one(monkeypatch):
     """The small circle's ink is too pale for the frame's threshold at 3.9 m but shows in
     the lenient mask one spacing from its large circle: the pair is still a path (and is
     not without the partner search)."""
-    import floorpilot.vision.pipeline as pipeline
+    import floorpilot.vision.per_colour as per_colour
 
     # side by side, and along the view (the small circle's ink then touches the large one's)
     for small_m, large_m in (((3.9, 0.05), (3.9, 0.3)), ((3.95, -0.2), (4.2, -0.2))):
         frame = _far_pair_frame(small_m, large_m, small_bgr=(150, 145, 175))
         with monkeypatch.context() as m:
-            m.setattr(pipeline, "_lone_large", lambda *args: [])
+            m.setattr(per_colour, "_lone_large", lambda *args: [])
             assert [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"] == []
         (path,) = [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"]
         assert path.kind.value == "path"
@@ -585,7 +583,7 @@ def test_split_rows_cuts_an_evenly_inked_far_pair_at_its_weakest_row():
     n, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     assert n == 2
     x, y, bw, bh, _ = (int(v) for v in stats[1])
-    cand = _measure(
+    cand = measure_component(
         np.ascontiguousarray(mask[y : y + bh, x : x + bw]), stats[1], "red", (0, 0), (w, h)
     )
     assert split_merged(cand, frame, False, (w, h), t_min_area_px=20) == []
@@ -597,7 +595,7 @@ def test_split_rows_cuts_an_evenly_inked_far_pair_at_its_weakest_row():
     assert bottom.blob.area_px == small.sum()
     assert top.blob.centroid_px[1] == pytest.approx(14, abs=0.05)
     assert bottom.blob.centroid_px[1] == pytest.approx(19, abs=0.05)
-    one = _measure(
+    one = measure_component(
         np.ascontiguousarray(large[6:23, 30:91].astype(np.uint8)),
         np.array([30, 6, 61, 17, int(large.sum())]),
         "red",

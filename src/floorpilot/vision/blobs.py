@@ -23,11 +23,12 @@ __all__ = [
     "BlobCandidate",
     "Prefilter",
     "RimCut",
+    "components",
     "find_blobs",
     "find_colour_blobs",
+    "measure_component",
     "moment_ellipse",
     "reclose",
-    "split_merged",
 ]
 
 Image = NDArray[Any]
@@ -102,7 +103,7 @@ def _pieces(
 ) -> list[tuple[Image, NDArray[np.int32], NDArray[np.float64]]]:
     """The components of `mask` (a crop at x, y of its region) of at least T pixels: each
     one's 0/1 crop, its stats row and centroid in region pixels."""
-    n, labels, stats, centroids = _components(mask)
+    n, labels, stats, centroids = components(mask)
     out = []
     for j in np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1:
         sx, sy, sw, sh = (int(v) for v in stats[j, :4])
@@ -114,14 +115,16 @@ def _pieces(
     return out
 
 
-def _components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.float64]]:
+def components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.float64]]:
+    """8-connected components of `mask`: count (background included), labels, stats rows
+    and centroids."""
     n, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
         mask, 8, cv2.CV_32S, cv2.CCL_GRANA
     )
     return int(n), labels, np.asarray(stats, np.int32), np.asarray(centroids, np.float64)
 
 
-def _measure(
+def measure_component(
     comp: Image,
     stats_row: NDArray[np.int32],
     colour: str,
@@ -178,7 +181,7 @@ def find_blobs(
 ) -> tuple[list[BlobCandidate], list[RejectedBlob]]:
     """Blobs of `mask` (uint8, non-zero = colour) of at least T pixels; `offset_px` places a
     region of interest in the full image of `image_size_px` (width, height)."""
-    n, labels, stats, _ = _components(mask)
+    n, labels, stats, _ = components(mask)
     size = image_size_px or (mask.shape[1], mask.shape[0])
     areas = stats[1:n, 4]
     big = np.flatnonzero(areas >= t_min_area_px) + 1
@@ -187,7 +190,7 @@ def find_blobs(
     for i in big:
         x, y, w, h = (int(v) for v in stats[i, :4])
         comp = np.ascontiguousarray((labels[y : y + h, x : x + w] == i).astype(np.uint8))
-        kept.append(_measure(comp, stats[i], colour, offset_px, size))
+        kept.append(measure_component(comp, stats[i], colour, offset_px, size))
     return kept, _near_misses(stats, small, colour, offset_px)
 
 
@@ -234,7 +237,7 @@ def find_colour_blobs(
     k_se = 2 * s_se_px + 1
     if s_se_px > 0:
         union = cv2.morphologyEx(union, cv2.MORPH_CLOSE, np.ones((k_se, k_se), np.uint8))
-    n, cc, stats, centroids = _components(union)
+    n, cc, stats, centroids = components(union)
     size = image_size_px or (labels.shape[1], labels.shape[0])
     areas = stats[1:n, 4]
     big = np.flatnonzero(areas >= t_min_area_px) + 1
@@ -254,7 +257,7 @@ def find_colour_blobs(
         if rim is not None:
             parts = rim.parts(comp, int(row[0]), int(row[1]), k, t_min_area_px)
         for mask, r in parts or [(comp, row)]:
-            kept.append(_measure(mask, r, names[k], offset_px, size))
+            kept.append(measure_component(mask, r, names[k], offset_px, size))
 
     for i in big:
         x, y, w, h = (int(v) for v in stats[i, :4])
@@ -272,7 +275,7 @@ def find_colour_blobs(
         if plausible[i] and bits & weak_bits and strong:
             name = _dominant(labels[y : y + h, x : x + w][comp > 0], strong, names)
             if name is not None:
-                kept.append(_measure(comp, stats[i], name, offset_px, size))
+                kept.append(measure_component(comp, stats[i], name, offset_px, size))
                 continue
         for k in range(len(names)):
             if not bits & (1 << k):
@@ -303,119 +306,6 @@ def find_colour_blobs(
     return kept, rejected, dropped
 
 
-def split_merged(
-    cand: BlobCandidate,
-    frame: Image,
-    by_value: bool,
-    image_size_px: tuple[int, int],
-    *,
-    t_min_area_px: int,
-    max_parts: int = 3,
-) -> list[BlobCandidate]:
-    """The circles of a blob that is several touching ones (far circles in line, joined by
-    blur or JPEG's half-resolution chroma across the paper between them).
-
-    The ink is stronger (saturation, or darkness for value-segmented colours) in the circles
-    than in the bled gaps: cores are the blob's strongest pixels at rising levels; the first
-    level that gives 2..`max_parts` cores seeds a watershed over the blob, which gives each
-    circle back its rim. [] when no level separates it."""
-    u0, v0, u1, v1 = cand.blob.bbox_px
-    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
-    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
-    strength = 255 - hsv[..., 2] if by_value else hsv[..., 1]
-    inside = cand.mask > 0
-    values = strength[inside]
-    if values.size < 2 * t_min_area_px:
-        return []
-    min_core = max(4, t_min_area_px // 6)
-    levels = _percentiles(values, (30.0, 50.0, 70.0))
-    if float(levels[-1] - levels[0]) < 6.0:  # evenly inked: no weaker seam to split along
-        return []
-    for level in levels:
-        core = (inside & (strength > level)).astype(np.uint8)
-        n, labels, stats, _ = _components(core)
-        seeds = [i for i in range(1, n) if stats[i, 4] >= min_core]
-        if not 2 <= len(seeds) <= max_parts:
-            continue
-        markers = _watershed_labels(crop, labels, seeds)
-        parts: list[BlobCandidate] = []
-        for k in range(len(seeds)):
-            part = ((markers == k + 1) & inside).astype(np.uint8)
-            area = int(part.sum())
-            if area < t_min_area_px // 2:  # a part of a blob that passed T
-                continue
-            x, y, w, h = cv2.boundingRect(part)
-            sub = np.ascontiguousarray(part[y : y + h, x : x + w])
-            row = np.array([x, y, w, h, area], np.int32)
-            parts.append(_measure(sub, row, cand.blob.colour, (u0, v0), image_size_px))
-        if len(parts) >= 2:
-            return parts
-    return []
-
-
-def split_rows(
-    cand: BlobCandidate,
-    frame: Image,
-    by_value: bool,
-    image_size_px: tuple[int, int],
-    *,
-    t_min_area_px: int,
-) -> list[BlobCandidate]:
-    """The two circles of a far pair seen along the view, joined across a blurred seam:
-    both image as flat ellipses, one above the other, so the seam is the row between them
-    whose ink is weakest. The blob is cut there when each side has a row at least twice as
-    strongly inked; [] when no row separates it (or a side is under T/2)."""
-    u0, v0, u1, v1 = cand.blob.bbox_px
-    if v1 - v0 < 4:
-        return []
-    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
-    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
-    strength = (255 - hsv[..., 2] if by_value else hsv[..., 1]).astype(np.float64)
-    rows = (strength * (cand.mask > 0)).sum(axis=1)
-    inner = np.arange(1, len(rows) - 1)
-    seams = [r for r in inner if 2 * rows[r] <= min(rows[:r].max(), rows[r + 1 :].max())]
-    if not seams:
-        return []
-    seam = min(seams, key=lambda r: rows[r])
-    parts: list[BlobCandidate] = []
-    for lo, hi in ((0, seam), (seam + 1, len(rows))):
-        part = np.zeros_like(cand.mask)
-        part[lo:hi] = cand.mask[lo:hi] > 0
-        area = int(part.sum())
-        if area < t_min_area_px // 2:
-            return []
-        x, y, w, h = cv2.boundingRect(part)
-        sub = np.ascontiguousarray(part[y : y + h, x : x + w])
-        if _components(sub)[0] != 2:  # a side in pieces is not one circle
-            return []
-        row = np.array([x, y, w, h, area], np.int32)
-        parts.append(_measure(sub, row, cand.blob.colour, (u0, v0), image_size_px))
-    return parts
-
-
-def _watershed_labels(crop: Image, labels: Image, seeds: list[int]) -> NDArray[np.int32]:
-    """Seed k+1 of the crop's pixels, by a watershed that only the seeds flood: the caller
-    keeps the blob's pixels, so a background marker (which floods weakly inked rims of thin
-    far blobs) is not needed. The crop is padded by a pixel first, because `cv2.watershed`
-    marks the outermost pixels of its image as boundaries, and a blob's rim fills its crop."""
-    markers = np.zeros((labels.shape[0] + 2, labels.shape[1] + 2), np.int32)
-    inner = markers[1:-1, 1:-1]
-    for k, i in enumerate(seeds):
-        inner[labels == i] = k + 1
-    padded = cv2.copyMakeBorder(crop, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
-    cv2.watershed(padded, markers)
-    return np.ascontiguousarray(markers[1:-1, 1:-1])
-
-
-def _percentiles(values: Image, qs: tuple[float, ...]) -> NDArray[np.float64]:
-    """np.percentile's default (linear) percentiles of a small array, without its overhead."""
-    ranked = np.sort(values.ravel()).astype(np.float64)
-    pos = np.asarray(qs, np.float64) / 100.0 * (len(ranked) - 1)
-    lo = np.floor(pos).astype(np.intp)
-    hi = np.minimum(lo + 1, len(ranked) - 1)
-    return np.asarray(ranked[lo] + (pos - lo) * (ranked[hi] - ranked[lo]), np.float64)
-
-
 def reclose(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidate | None:
     """The blob closed with an elliptical element a fifth of its minor axis wide, its largest
     part re-measured; None when it is too thin to gain from it. For a noisy (high-gain) frame,
@@ -429,11 +319,11 @@ def reclose(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidat
     element = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
     closed = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, element)
     closed = cv2.morphologyEx(closed, cv2.MORPH_OPEN, element)[radius:-radius, radius:-radius]
-    n, labels, stats, _ = _components(np.ascontiguousarray(closed))
+    n, labels, stats, _ = components(np.ascontiguousarray(closed))
     if n < 2:
         return None
     i = 1 + int(np.argmax(stats[1:n, 4]))
     x, y, w, h = (int(v) for v in stats[i, :4])
     part = np.ascontiguousarray((labels[y : y + h, x : x + w] == i).astype(np.uint8))
     u0, v0 = cand.blob.bbox_px[:2]
-    return _measure(part, stats[i], cand.blob.colour, (u0, v0), image_size_px)
+    return measure_component(part, stats[i], cand.blob.colour, (u0, v0), image_size_px)

@@ -1,0 +1,207 @@
+"""floorpilot mode, coarse to fine: candidate regions on the half-resolution frame, then the
+full-resolution blobs inside them.
+
+The half-resolution search uses lenient thresholds (thin far circles are diluted there) and
+labels each colour only inside the bounding box of its pixels; a candidate is kept where its
+width could be a pattern circle's at its place in the image. The candidates' boxes are merged
+into regions, each segmented and labelled once at full resolution.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import Config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.vision.blobs import BlobCandidate, Prefilter, RimCut, find_colour_blobs
+from floorpilot.vision.circles import expected_width_px
+from floorpilot.vision.result import RejectedBlob
+from floorpilot.vision.segment import (
+    Thresholds,
+    adaptive_thresholds,
+    colour_mask,
+    image_noise,
+    label_image,
+    thresholds_from,
+    to_hsv,
+)
+
+__all__ = ["Box", "coarse_boxes", "coarse_thresholds", "merge_boxes", "refine", "search_regions"]
+
+Image = NDArray[Any]
+Box = tuple[int, int, int, int]  # u0, v0, u1, v1 inclusive
+
+
+def coarse_thresholds(thr: Thresholds, config: Config) -> Thresholds:
+    """Lenient thresholds for the half-resolution search: thin far circles are diluted."""
+    colours = config.patterns.colours
+    values = [c.segment_by == "value" for c in colours.values()]
+    s_min = [0 if v else int(s * 0.6) for v, s in zip(values, thr.s_min, strict=True)]
+    gates = [
+        min(255, int(g * 1.6) + 10) if v else 0 for v, g in zip(values, thr.v_gate, strict=True)
+    ]
+    return thresholds_from(colours, s_min, gates)
+
+
+def coarse_boxes(
+    frame: Image, config: Config, camera: CameraModel
+) -> tuple[dict[str, list[Box]], Thresholds]:
+    """Half-resolution search for regions worth a full-resolution look, per colour. A region
+    is kept when its width could be a pattern circle's at its place in the image."""
+    small = cv2.resize(frame, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
+    hsv = to_hsv(small)
+    grain = image_noise(hsv[..., 2])
+    thr = adaptive_thresholds(
+        hsv[::2, ::2],
+        config.patterns.colours,
+        noise_v=grain,
+        s_max=config.detector.adaptive_s_max,
+    )
+    coarse = coarse_thresholds(thr, config)
+    labels = label_image(hsv, coarse)
+    h, w = frame.shape[:2]
+    p = config.patterns
+    min_area = max(2, config.detector.t_min_area_px // 8)
+    boxes: dict[str, list[Box]] = {}
+    for name in thr.names:
+        mask = colour_mask(labels, coarse.bit(name))
+        if cv2.countNonZero(mask) < min_area:
+            continue  # no component could be large enough
+        bx, by, bw, bh = cv2.boundingRect(mask)  # label only where this colour is
+        n, _, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
+            mask[by : by + bh, bx : bx + bw], 8, cv2.CV_32S, cv2.CCL_GRANA
+        )
+        stats[:, 0] += bx
+        stats[:, 1] += by
+        keep = np.flatnonzero(stats[1:n, 4] >= min_area) + 1
+        if len(keep) == 0:
+            continue
+        centroids = centroids + np.array([bx, by], np.float64)
+        per_m = expected_width_px(np.asarray(2 * centroids[keep] + 0.5, np.float64), camera)
+        width = 2.0 * stats[keep, 2]
+        ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
+            width <= 1.9 * p.large_diameter_m * per_m + 6
+        )
+        x, y, bw, bh = (stats[keep[ok], j].astype(np.int64) for j in range(4))
+        if len(x) == 0:
+            continue
+        pad = 3 + np.maximum(bw, bh) // 8
+        found = np.column_stack(
+            [
+                np.maximum(0, 2 * (x - pad)),
+                np.maximum(0, 2 * (y - pad)),
+                np.minimum(w - 1, 2 * (x + bw + pad)),
+                np.minimum(h - 1, 2 * (y + bh + pad)),
+            ]
+        )
+        boxes[name] = merge_boxes([tuple(b) for b in found.tolist()])
+    return boxes, thr
+
+
+def merge_boxes(boxes: list[Box]) -> list[Box]:
+    """Union of overlapping boxes, so no pixel is searched twice for one colour."""
+    merged = sorted(boxes)
+    changed = True
+    while changed:
+        changed = False
+        out: list[Box] = []
+        for b in merged:
+            for i, o in enumerate(out):
+                if b[0] <= o[2] and o[0] <= b[2] and b[1] <= o[3] and o[1] <= b[3]:
+                    out[i] = (min(b[0], o[0]), min(b[1], o[1]), max(b[2], o[2]), max(b[3], o[3]))
+                    changed = True
+                    break
+            else:
+                out.append(b)
+        merged = out
+    return merged
+
+
+def _size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
+    """Drop components whose width cannot be a pattern circle's where they are."""
+    p = config.patterns
+
+    def ok(stats: NDArray[np.int32], centroids: NDArray[np.float64]) -> NDArray[np.bool_]:
+        per_m = expected_width_px(centroids, camera)
+        width = stats[:, 2].astype(np.float64)
+        return np.asarray(
+            (width >= 0.4 * p.small_diameter_m * per_m - 2)
+            & (width <= 1.9 * p.large_diameter_m * per_m + 4)
+        )
+
+    return ok
+
+
+def search_regions(boxes: dict[str, list[Box]], size: tuple[int, int]) -> list[Box]:
+    """The regions searched at full resolution: unions of overlapping candidate boxes of
+    every colour, or the whole frame when they would cover most of it (one pass is cheaper)."""
+    w, h = size
+    regions = merge_boxes([b for bs in boxes.values() for b in bs])
+    if sum((b[2] - b[0] + 1) * (b[3] - b[1] + 1) for b in regions) > 0.5 * w * h:
+        return [(0, 0, w - 1, h - 1)]
+    return regions
+
+
+def refine(
+    frame: Image, boxes: dict[str, list[Box]], thr: Thresholds, config: Config, camera: CameraModel
+) -> tuple[dict[str, list[BlobCandidate]], list[RejectedBlob]]:
+    """Full-resolution blobs inside the candidate boxes: HSV, labels and one labelling of
+    all colours per region."""
+    det = config.detector
+    h, w = frame.shape[:2]
+    regions = search_regions(boxes, (w, h))
+    every = ((1 << len(thr.names)) - 1) | thr.extra_bits
+    colour_boxes = [(thr.bit(name), b) for name, bs in boxes.items() for b in bs]
+    prefilter = _size_prefilter(camera, config)
+    weak_bits = thr.dark_bits | thr.extra_bits if thr.noisy else 0
+    current = tuple(
+        255.0 - g if thr.dark_bits & thr.bit(name) else float(s)
+        for name, s, g in zip(thr.names, thr.s_min, thr.v_gate, strict=True)
+    )
+    found: dict[str, list[BlobCandidate]] = {}
+    rejected: list[RejectedBlob] = []
+    for u0, v0, u1, v1 in regions:
+        hsv = to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1])
+        labels = label_image(hsv, thr)
+        if cv2.countNonZero(labels) < det.t_min_area_px // 2:
+            continue  # the coarse candidate was faint clutter: too little ink for any blob
+        rim = None
+        if det.rim_level > 0 and not thr.noisy:
+            rim = RimCut(
+                hsv[..., 1],
+                cv2.bitwise_not(hsv[..., 2]),
+                thr.dark_bits,
+                current,
+                det.rim_level,
+            )
+        # only the colours that have a candidate here: ink of another colour (a dark tile
+        # beside a red circle) would join its blobs and need splitting off again; a noisy
+        # frame keeps them all, as its weak bits join the colour that dominates a blob
+        wanted = every
+        if not thr.noisy:
+            wanted = thr.extra_bits
+            for bit, (b0, b1, b2, b3) in colour_boxes:
+                if u0 <= b0 and v0 <= b1 and b2 <= u1 and b3 <= v1:
+                    wanted |= bit
+        if wanted != every:
+            labels = cv2.bitwise_and(labels, wanted)  # type: ignore[call-overload]
+        kept, rej, _ = find_colour_blobs(
+            labels,
+            thr.names,
+            s_se_px=det.s_se_px,
+            t_min_area_px=det.t_min_area_px,
+            offset_px=(u0, v0),
+            image_size_px=(w, h),
+            prefilter=prefilter,
+            weak_bits=weak_bits,
+            extra_bits=thr.extra_bits,
+            rim=rim,
+        )
+        for c in kept:
+            found.setdefault(c.blob.colour, []).append(c)
+        rejected.extend(rej)
+    return found, rejected

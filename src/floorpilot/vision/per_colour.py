@@ -1,0 +1,241 @@
+"""floorpilot mode, one colour's blobs to its patterns: rings, groupings, then the checks.
+
+The blobs found twice are dropped, each is shape-tested and measured on the floor
+(`circles.rings_of`), a non-elliptical blob that may be circles in line is split
+(`split`) and its parts tested again; the rings are grouped on the floor
+(`group.group_metric`); a lone far large ring may find the small circle segmentation
+missed (`partner`), a path pair whose line continues in view is checked for the third
+circle of a home or destination (`verify.complete_triples`), and every grouping must show
+paper round a circle (`verify.paper_share`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from floorpilot.config import Config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import CircleSize, PatternKind
+from floorpilot.vision.blobs import BlobCandidate
+from floorpilot.vision.circles import expected_width_px, reclosed, rings_of
+from floorpilot.vision.group import Grouping, Ring, group_metric, images_to_m
+from floorpilot.vision.partner import find_partners
+from floorpilot.vision.result import BlobRejection, GroupRejection, RejectedBlob, RejectedGroup
+from floorpilot.vision.segment import Thresholds
+from floorpilot.vision.split import split_merged, split_rows
+from floorpilot.vision.tracking import KnownPaths, is_known_path
+from floorpilot.vision.verify import complete_triples, paper_share
+
+__all__ = ["colour_groupings"]
+
+Image = NDArray[Any]
+
+
+def colour_groupings(
+    cands: list[BlobCandidate],
+    frame: Image,
+    thr: Thresholds,
+    config: Config,
+    camera: CameraModel,
+    lenient: Callable[[], Thresholds],
+    known_paths: KnownPaths = (),
+) -> tuple[list[Grouping], list[RejectedBlob], list[RejectedGroup]]:
+    """The checked groupings of one colour's blobs `cands`, with the blobs and groupings
+    rejected on the way. `lenient()`: the frame's lenient thresholds (the half-resolution
+    search's), for the partner search and the third-circle check. `known_paths`: (colour,
+    floor position) of path patterns the previous frame found; a pair at one of them is
+    not checked again for a third circle."""
+    rings, rejected = _rings(cands, frame, thr, config, camera)
+    g, rg = group_metric(rings, config.patterns, config.detector, camera)
+    # not in a grainy frame: lone floor motifs found a "small circle" in its speckle as
+    # often as lone large circles found their own
+    lone = [] if thr.noisy else _lone_large(rings, g, config, camera)
+    if lone:
+        g += _partnered(lone, g, frame, lenient(), config, camera)
+    known = [x for x in g if is_known_path(x, known_paths, config.patterns.spacing_m)]
+    fresh = [x for x in g if not any(x is k for k in known)]
+    if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
+        g = known + complete_triples(
+            fresh,
+            frame,
+            lenient(),
+            config.patterns,
+            camera,
+            config.detector.min_score,
+            paper=(thr.median_v, config.detector.paper_min),
+        )
+    g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min)
+    rg += unprinted
+    return g, rejected, rg
+
+
+def _rings(
+    cands: list[BlobCandidate],
+    frame: Image,
+    thr: Thresholds,
+    config: Config,
+    camera: CameraModel,
+) -> tuple[list[Ring], list[RejectedBlob]]:
+    """The rings of one colour's blobs (each found once), joined circles split, and the
+    blobs rejected."""
+    h, w = frame.shape[:2]
+    t_min = config.detector.t_min_area_px
+    rejected: list[RejectedBlob] = []
+    unique = _dedupe(cands)
+    rings = []
+    tested = rings_of(unique, camera, config, noisy=thr.noisy)
+    if thr.noisy:
+        tested = reclosed(unique, tested, camera, config, (w, h))
+    merged: list[BlobCandidate] = []
+    for c, ring in zip(unique, tested, strict=True):
+        if isinstance(ring, Ring):
+            rings.append(ring)
+        elif ring is BlobRejection.NOT_ELLIPSE and c.blob.area_px >= 2 * t_min:
+            merged.append(c)
+        else:
+            rejected.append(RejectedBlob(c.blob, ring))
+    in_line = _in_line_candidates(merged, camera, config)
+    split = {id(c) for c in in_line}
+    rejected += [
+        RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE) for c in merged if id(c) not in split
+    ]
+    for c in in_line:
+        # circles in line that blur or the closing joined: split and retry
+        by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
+        found: list[Ring] = []
+        for splitter in (split_merged, split_rows):  # by ink cores, else weakest row
+            parts = splitter(c, frame, by_value, (w, h), t_min_area_px=t_min)
+            part_rings = rings_of(parts, camera, config, noisy=thr.noisy) if parts else []
+            found = [r for r in part_rings if isinstance(r, Ring)]
+            if len(found) >= 2:
+                break
+        if len(found) >= 2:
+            rings.extend(found)
+        else:
+            rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
+    return rings, rejected
+
+
+_PARTNER_AREA_T = 4.0  # partners are sought where a small circle images under 4 T pixels
+
+
+def _lone_large(
+    rings: list[Ring], groupings: list[Grouping], config: Config, camera: CameraModel
+) -> list[Ring]:
+    """Large rings in no grouping, far enough away that their small circle could have been
+    missed (it would image under `_PARTNER_AREA_T` × T pixels; nearer, segmentation finds
+    it, and nearly every partner found was beyond 3 m)."""
+    used = {id(r) for g in groupings for r in g.rings}
+    least_m = images_to_m(
+        config.patterns.small_diameter_m, camera, _PARTNER_AREA_T * config.detector.t_min_area_px
+    )
+    return [
+        r
+        for r in rings
+        if r.size is CircleSize.LARGE
+        and id(r) not in used
+        and not r.blob.touches_edge  # a cut circle is too weak a start
+        and math.hypot(*r.ground_m) >= least_m
+    ]
+
+
+def _partnered(
+    lone: list[Ring],
+    groupings: list[Grouping],
+    frame: Image,
+    lenient: Thresholds,
+    config: Config,
+    camera: CameraModel,
+) -> list[Grouping]:
+    """Patterns of lone large rings whose small circle segmentation missed
+    (`partner.find_partners`), grouped and judged like any rings: the two large circles of
+    a destination find the same small one, which is taken once (and a small circle that is
+    already part of a grouping not at all)."""
+    taken = [r.ground_m for g in groupings for r in g.rings]
+    reach = config.patterns.small_diameter_m / 2
+    smalls: list[Ring] = []
+    larges: list[Ring] = []
+    pairs = find_partners(
+        lone, frame, lenient, config.patterns, camera, config.detector.spacing_tolerance
+    )
+    for small, large in pairs:
+        if any(math.dist(small.ground_m, p) < reach for p in taken):
+            continue
+        if not any(math.dist(small.ground_m, s.ground_m) < reach for s in smalls):
+            smalls.append(small)
+        larges.append(large)
+    if not smalls:
+        return []
+    found, _ = group_metric(smalls + larges, config.patterns, config.detector, camera)
+    return [x for x in found if x.kind is not PatternKind.HOME]  # a home has one large
+
+
+def _printed(
+    groupings: list[Grouping],
+    known: list[Grouping],
+    frame: Image,
+    thr: Thresholds,
+    camera: CameraModel,
+    paper_min: float,
+) -> tuple[list[Grouping], list[RejectedGroup]]:
+    """The groupings with paper round a circle (`verify.paper_share` ≥ `paper_min`), and the
+    others rejected as `no_paper`. Paths the previous frame had (`known`) passed already;
+    nothing is judged with paper_min 0 or a frame whose median brightness is not measured."""
+    if paper_min <= 0 or thr.median_v >= 255:
+        return groupings, []
+    kept, dropped = [], []
+    for g in groupings:
+        if any(g is k for k in known) or paper_share(g, frame, thr.median_v, camera) >= paper_min:
+            kept.append(g)
+        else:
+            centroids = tuple(r.blob.centroid_px for r in g.rings)
+            dropped.append(RejectedGroup(g.colour, centroids, GroupRejection.NO_PAPER))
+    return kept, dropped
+
+
+def _in_line_candidates(
+    merged: list[BlobCandidate], camera: CameraModel, config: Config
+) -> list[BlobCandidate]:
+    """The non-elliptical blobs worth splitting: about one circle wide where they are (circles
+    joined along the line of sight) and taller than one circle could be. Clutter that is
+    merely irregular is left alone, so the split costs nothing on most frames."""
+    if not merged:
+        return []
+    p = config.patterns
+    centroids = np.array([c.blob.centroid_px for c in merged])
+    per_m = expected_width_px(centroids, camera)
+    out = []
+    for c, k in zip(merged, per_m, strict=True):
+        u0, v0, u1, v1 = c.blob.bbox_px
+        width, height = u1 - u0 + 1, v1 - v0 + 1
+        if not np.isfinite(k):
+            continue
+        one_circle_height = width * camera.height_m * k / camera.fx_px  # width · sin(depression)
+        if (
+            0.5 * p.small_diameter_m * k <= width <= 1.3 * p.large_diameter_m * k + 4
+            and height >= 1.4 * one_circle_height
+        ):
+            out.append(c)
+    return out
+
+
+def _dedupe(cands: list[BlobCandidate]) -> list[BlobCandidate]:
+    """The blobs in order, less any within 1 px of one kept before it (found twice): kept
+    centroids sit in 1-px cells, so only the 9 cells round a blob need comparing."""
+    out: list[BlobCandidate] = []
+    cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
+    for c in cands:
+        cu, cv = c.blob.centroid_px
+        iu, iv = math.floor(cu), math.floor(cv)
+        near = [
+            p for du in (-1, 0, 1) for dv in (-1, 0, 1) for p in cells.get((iu + du, iv + dv), ())
+        ]
+        if all(math.hypot(cu - pu, cv - pv) > 1.0 for pu, pv in near):
+            out.append(c)
+            cells.setdefault((iu, iv), []).append((cu, cv))
+    return out

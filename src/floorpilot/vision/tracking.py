@@ -1,0 +1,94 @@
+"""Tracking between frames: search only round the previous frame's circles (the WhyCon idea).
+
+The regions are the previous circles' boxes padded by `_TRACK_PAD_PX` or a third of the
+circle's size, searched with the previous frame's thresholds. The caller searches the whole
+frame instead when tracking loses a previous pattern or a circle reaches the border of the
+region it was found in. A path pair where the previous frame had a path of its colour
+(`is_known_path`) is not checked for a third circle again.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from typing import Any
+
+from numpy.typing import NDArray
+
+from floorpilot.config import Config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import PatternKind
+from floorpilot.vision.coarse import Box, merge_boxes, search_regions
+from floorpilot.vision.group import Grouping
+from floorpilot.vision.result import FrameResult
+from floorpilot.vision.segment import Thresholds
+
+__all__ = ["KnownPaths", "RegionSearch", "detect_tracked", "is_known_path"]
+
+Image = NDArray[Any]
+KnownPaths = Sequence[tuple[str, tuple[float, float]]]  # (colour, floor position of a path)
+# the floorpilot-mode search of given regions: (frame, config, camera, boxes, thresholds,
+# known paths) -> result
+RegionSearch = Callable[
+    [Image, Config, CameraModel, dict[str, list[Box]], Thresholds | None, KnownPaths],
+    FrameResult,
+]
+
+_TRACK_PAD_PX = 16  # tracking: search this far (or a third of its size) round each circle
+
+
+def detect_tracked(
+    frame: Image,
+    config: Config,
+    camera: CameraModel,
+    previous: FrameResult,
+    search: RegionSearch,
+) -> FrameResult | None:
+    """Search (with `search`) around the previous patterns only; None when that loses any
+    of them."""
+    h, w = frame.shape[:2]
+    boxes: dict[str, list[Box]] = {}
+    for p in previous.patterns:
+        for c in p.circles:
+            u0, v0, u1, v1 = c.bbox_px
+            pad = max(_TRACK_PAD_PX, (u1 - u0) // 3, (v1 - v0) // 3)
+            boxes.setdefault(p.colour, []).append(
+                (max(0, u0 - pad), max(0, v0 - pad), min(w - 1, u1 + pad), min(h - 1, v1 + pad))
+            )
+    boxes = {k: merge_boxes(v) for k, v in boxes.items()}
+    paths = [(p.colour, p.position_m) for p in previous.patterns if p.kind is PatternKind.PATH]
+    result = search(frame, config, camera, boxes, previous.thresholds, paths)
+    want = sorted((p.kind, p.colour) for p in previous.patterns)
+    got = sorted((p.kind, p.colour) for p in result.patterns)
+    if got != want or _cut_by_region(result, search_regions(boxes, (w, h))):
+        return None
+    return replace(result, tracked=True, since_full=previous.since_full + 1)
+
+
+def _cut_by_region(result: FrameResult, regions: list[Box]) -> bool:
+    """Whether a circle of `result` reaches the border of the region it was found in (not
+    an image border): it moved further than tracking searched and may be cut short."""
+    w, h = result.width_px, result.height_px
+    for p in result.patterns:
+        for c in p.circles:
+            u0, v0, u1, v1 = c.bbox_px
+            for r0, s0, r1, s1 in regions:
+                if r0 <= u0 and s0 <= v0 and u1 <= r1 and v1 <= s1:
+                    if (
+                        (u0 == r0 and r0 > 0)
+                        or (v0 == s0 and s0 > 0)
+                        or (u1 == r1 and r1 < w - 1)
+                        or (v1 == s1 and s1 < h - 1)
+                    ):
+                        return True
+                    break
+    return False
+
+
+def is_known_path(g: Grouping, known: KnownPaths, within_m: float) -> bool:
+    """Whether `g` is a path pattern within `within_m` of a known path of its colour."""
+    if g.kind is not PatternKind.PATH or not known:
+        return False
+    x, y = g.rings[1].ground_m  # the large circle: `DetectedPattern.position_m`
+    return any(c == g.colour and math.hypot(x - px, y - py) <= within_m for c, (px, py) in known)
