@@ -29,9 +29,12 @@ def path(
     heading_deg: float = 0.0,
     colour: str = "black",
     direction: Travel | None = None,
+    *,
+    partial: bool = False,
 ) -> DetectedPattern:
     """A path pattern whose large circle is at `large_xy` and whose arrow (small → large)
-    points along `heading_deg` in the robot frame; `direction` as the detector would say."""
+    points along `heading_deg` in the robot frame; `direction` as the detector would say;
+    `partial` as the detector flags a pair that may be two circles of a home or destination."""
     h = math.radians(heading_deg)
     small_xy = (large_xy[0] - 0.25 * math.cos(h), large_xy[1] - 0.25 * math.sin(h))
     if direction is None:
@@ -49,6 +52,7 @@ def path(
         None,
         None,
         1.0,
+        partial,
     )
 
 

@@ -316,3 +316,48 @@ def test_a_target_seen_in_one_frame_only_is_driven_towards_half_way():
     assert d.state is NavState.APPROACH
     moves = [c for c in d.commands if isinstance(c, Move)]
     assert sum(m.distance_m for m in moves) == pytest.approx(math.hypot(3.2, 0.6) / 2)
+
+
+def test_a_partial_path_is_checked_for_the_goal_before_the_robot_drives_onto_it():
+    """Outbound, a pair that may be two circles of the destination (large, small, large):
+    its third (large) circle would be one spacing beyond the small one, 30° to the left and
+    out of view. The navigator pans there once; when the destination shows, it is the
+    target."""
+    n, robot = nav(), Robot()
+    pair = path((1.0, 0.0), heading_deg=-60, partial=True)  # small at (0.875, 0.217)
+    d = step(n, robot, frame(pair))
+    assert d.commands == (Pan(pytest.approx(R(30.0), abs=1e-6)),)
+    assert d.state is NavState.APPROACH
+    assert n.status().patterns_reached == 0
+    destination = goal(PatternKind.DESTINATION, (0.875, 0.2165))  # the small is its middle
+    d = step(n, robot, frame(destination))
+    assert d.commands[0] == Pan(0.0)
+    assert isinstance(d.commands[1], Rotate)
+    robot.pose = Pose(0.0, 0.0, 0.0)  # scripted frames stay in the robot frame
+    d = step(n, robot, frame(goal(PatternKind.DESTINATION, (0.9, 0.0))))
+    assert d.arrival is PatternKind.DESTINATION
+    assert n.status().patterns_reached == 0
+
+
+def test_a_partial_path_still_a_path_when_looked_at_is_driven_onto():
+    n, robot = nav(), Robot()
+    pair = path((1.0, 0.0), heading_deg=-60, partial=True)
+    assert step(n, robot, frame(pair)).commands == (Pan(pytest.approx(R(30.0), abs=1e-6)),)
+    d = step(n, robot, frame(pair))  # nothing more there: bring the camera back ahead
+    assert d.commands[0] == Pan(0.0)
+    robot.pose = Pose(0.0, 0.0, 0.0)
+    d = step(n, robot, frame(pair))  # looked once: now it is a path pattern
+    assert d.commands[0] == Move(pytest.approx(1.0))
+    assert d.commands[1] == Rotate(pytest.approx(R(-60)))
+    assert n.status().patterns_reached == 1
+
+
+def test_a_partial_path_whose_third_circle_is_ahead_is_not_looked_at():
+    """The third circle straight ahead (out of view below): panning would not show it."""
+    n, robot = nav(), Robot()
+    d = step(n, robot, frame(path((1.0, 0.0), heading_deg=0, partial=True)))
+    assert d.commands[0] == Move(pytest.approx(1.0))
+    assert n.status().patterns_reached == 1
+    m, robot = nav("paper"), Robot()  # and the paper's open loop never looks
+    d = step(m, robot, frame(path((1.0, 0.0), heading_deg=-60, partial=True)))
+    assert not any(isinstance(c, Pan) for c in d.commands)

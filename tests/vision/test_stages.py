@@ -619,3 +619,22 @@ def test_flat_blobs_are_allowed_a_rougher_outline_but_a_flat_rectangle_is_no_ell
     major, minor = rect.blob.axes_px
     assert major / minor > 4.5
     assert ellipse_deviation_px(rect) > deviation_allowed_px(minor, major)
+
+
+def test_a_pair_whose_third_circle_would_be_cut_by_the_image_edge_is_partial():
+    """The third circle's centre in view but its rim not: the frame cannot show whether the
+    circle is there (`third_circle` judges whole circles), so the pair may be a home."""
+    camera = CameraModel.from_config(CFG.camera)
+    lo, hi = 0.0, 2.0  # lateral offset where x = 1.2 m meets the image's left edge
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if camera.ground_to_pixel([[1.2, mid]]).valid[0] else (lo, mid)
+    edge = lo
+    small, large = CircleSize.SMALL, CircleSize.LARGE
+    rings = [_ring(1.2, edge - 0.53, small), _ring(1.2, edge - 0.28, large)]
+    assert camera.ground_to_pixel([[1.2, edge - 0.03]]).valid[0]  # the home's third: centre in
+    (pair,), _ = group_metric(rings, CFG.patterns, CFG.detector, camera)
+    assert pair.partial
+    inside = [_ring(1.2, 0.125, small), _ring(1.2, -0.125, large)]  # both thirds wholly in
+    (whole,), _ = group_metric(inside, CFG.patterns, CFG.detector, camera)
+    assert not whole.partial

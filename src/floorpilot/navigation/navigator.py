@@ -34,7 +34,7 @@ from enum import StrEnum
 from floorpilot.config import Config
 from floorpilot.geometry.measures import Travel, wrap_angle_rad
 from floorpilot.navigation.commands import Command, Move, Pan, Rotate, Stop
-from floorpilot.navigation.observe import Sighting, forward_sightings
+from floorpilot.navigation.observe import Sighting, forward_sightings, goal_kind
 from floorpilot.navigation.search import search_leg, sweep_pans_rad
 from floorpilot.patterns.layout import PatternKind
 from floorpilot.sim.site import Pose, to_robot, to_world
@@ -50,6 +50,9 @@ __all__ = [
 ]
 
 _PAN_ZERO_RAD = 1e-6
+# a partial target's third circle is looked at only this far to the side (nearer the middle
+# it lies above or below the view, where panning does not bring it in)
+_THIRD_PAN_MIN_RAD = math.radians(20.0)
 _MIN_GAIN_M = 0.5  # floorpilot: stop short only when that leaves at least this much to drive
 
 
@@ -166,6 +169,10 @@ class Navigator:
         self._drove_blind = False  # floorpilot: drove towards a lost target since its sighting
         self._looked_behind = False  # floorpilot: the sweep behind was done since a sighting
         self._looking_behind = False
+        # floorpilot: partial targets whose goal's third circle was looked at (odometry frame),
+        # since the last pattern reached; and whether the camera is panned to one now
+        self._third_checked: list[tuple[float, float]] = []
+        self._third_look = False
 
     # ---- public --------------------------------------------------------------------------
     @property
@@ -227,6 +234,10 @@ class Navigator:
                 return self._decide((), "nothing forward: looking again")
             return self._start_sweep(report)
         # ALIGN or APPROACH: the target should be in view
+        if self._third_look:
+            self._third_look = False
+            if target is None:  # neither the goal there nor the pair: back to the pair
+                return self._decide((Pan(0.0),), "no third circle there: camera back ahead")
         if target is None:
             if self._relook():
                 return self._decide((), "target not in view: looking again")
@@ -369,9 +380,13 @@ class Navigator:
                 f"{name} at {d:.2f} m: drive to {stop_m:g} m short and look again",
                 target,
             )
+        look = self._look_at_third(target, report)
+        if look is not None:
+            return look
         self._expect = self._lost = None
         self._reset_search()
         if target.kind is PatternKind.PATH:
+            self._third_checked = []
             self.state = NavState.ACQUIRE
             self.patterns_reached += 1
             turn = target.turn_after_rad()
@@ -399,6 +414,35 @@ class Navigator:
             f"home at {d:.2f} m: drive onto its middle and stop",
             target,
             arrival=PatternKind.HOME,
+        )
+
+    def _look_at_third(self, target: Sighting, report: RobotReport) -> Decision | None:
+        """floorpilot mode: before driving onto a `partial` path pattern, pan once to where
+        this leg's goal would have its third circle: two circles of a Home or Destination
+        whose third is out of view look like a path pattern, and driving onto one and
+        turning would leave the goal behind. Not when that place is ahead (the camera
+        already looks there: out of view below or beyond, panning does not help) or behind."""
+        if not self.closed_loop or target.goal_third_m is None:
+            return None
+        xy = to_world(report.pose, target.reference_m)
+        near_m = self.config.navigator.jump_tolerance_m + 0.1 * target.distance_m
+        if any(math.dist(xy, c) <= near_m for c in self._third_checked):
+            return None  # looked there once already
+        x, y = target.goal_third_m
+        bearing = math.atan2(y, x)
+        limit = math.radians(self.config.robot.pan_limit_deg)
+        if x <= 0 or abs(bearing) < _THIRD_PAN_MIN_RAD or abs(bearing) > limit:
+            return None
+        self._third_checked.append(xy)
+        self._third_look = True
+        self._expect = self._expectation(target, report)
+        self.state = NavState.APPROACH
+        return self._decide(
+            (Pan(bearing),),
+            f"{self._name(target)} at {target.distance_m:.2f} m may be two circles of the "
+            f"{goal_kind(self.travel).value}: look at {math.degrees(bearing):+.0f}° where its "
+            "third would be",
+            target,
         )
 
     def _start_sweep(self, report: RobotReport) -> Decision:

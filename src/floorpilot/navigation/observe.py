@@ -32,6 +32,9 @@ class Sighting:
     reference_m: tuple[float, float]  # the circle to drive to: large (path) or middle
     nearest_m: float  # distance of the circle met first (the paper's D_s ordering)
     arrow_rad: float | None  # path patterns: direction of travel on, robot frame
+    # a `partial` path pattern: where the third circle of this leg's goal (Home inbound,
+    # the Destination outbound) would be if the pair were two of its circles, robot frame
+    goal_third_m: tuple[float, float] | None = None
 
     @property
     def distance_m(self) -> float:
@@ -58,14 +61,20 @@ def forward_sightings(frame: FrameResult, colour: str, travel: Travel) -> tuple[
         if p.colour != colour:
             continue
         arrow: float | None = None
+        third: tuple[float, float] | None = None
         if p.kind is PatternKind.PATH:
             if p.direction is not travel or len(p.circles) != 2:
                 continue
             (sx, sy), (lx, ly) = p.circles[0].ground_m, p.circles[1].ground_m
             dx, dy = (lx - sx, ly - sy) if travel is Travel.OUTBOUND else (sx - lx, sy - ly)
             arrow = math.atan2(dy, dx)
+            if p.partial:  # Home: small, large, small; Destination: large, small, large
+                far, near = (
+                    ((lx, ly), (sx, sy)) if goal is PatternKind.HOME else ((sx, sy), (lx, ly))
+                )
+                third = (2 * far[0] - near[0], 2 * far[1] - near[1])
         elif p.kind is not goal:
             continue
         nearest = min(math.hypot(*c.ground_m) for c in p.circles)
-        out.append(Sighting(i, p.kind, p.position_m, nearest, arrow))
+        out.append(Sighting(i, p.kind, p.position_m, nearest, arrow, third))
     return tuple(sorted(out, key=lambda s: s.nearest_m))

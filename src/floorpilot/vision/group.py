@@ -90,17 +90,19 @@ def _sizes_differ(a: Ring, b: Ring, patterns: PatternsConfig) -> bool:
     return large.radius_m >= _RATIO_FLOOR * nominal * small.radius_m
 
 
-def _third_seen(a: Ring, b: Ring, diameter_m: float, camera: CameraModel, least_px: float) -> bool:
-    """Would a circle of `diameter_m` continuing the line a → b (one spacing beyond b) be in
-    the image, and image to at least `least_px` pixels (segmentation keeps no smaller
-    blob, so a missing third circle there says nothing)?"""
+def _third_seen(
+    a: Ring, b: Ring, diameter_m: float, camera: CameraModel, least_px: float
+) -> bool:
+    """Would a circle of `diameter_m` continuing the line a → b (one spacing beyond b) be
+    wholly in the image, and image to at least `least_px` pixels? Only then can the frame
+    tell whether it is there (`verify.third_circle` judges whole circles only; segmentation
+    keeps no blob under T)."""
     x = 2 * b.ground_m[0] - a.ground_m[0]
     y = 2 * b.ground_m[1] - a.ground_m[1]
     if not camera.ground_to_pixel([x, y]).valid[0]:
         return False
-    if math.hypot(x, y) < 0.7 * images_to_m(diameter_m, camera, least_px):
-        return True
-    return circle_image(camera, x, diameter_m, y, rim_points=32).area_px >= least_px
+    img = circle_image(camera, x, diameter_m, y, rim_points=32)
+    return img.fully_in_view and img.area_px >= least_px
 
 
 def images_to_m(diameter_m: float, camera: CameraModel, area_px: float) -> float:

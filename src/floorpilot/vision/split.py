@@ -71,6 +71,9 @@ def split_merged(
     return []
 
 
+_ROWS_MINOR_PX = 20.0
+
+
 def split_rows(
     cand: BlobCandidate,
     frame: Image,
@@ -82,9 +85,10 @@ def split_rows(
     """The two circles of a far pair seen along the view, joined across a blurred seam:
     both image as flat ellipses, one above the other, so the seam is the row between them
     whose ink is weakest. The blob is cut there when each side has a row at least twice as
-    strongly inked; [] when no row separates it (or a side is under T/2)."""
+    strongly inked; [] when no row separates it (or a side is under T/2), and at once for a
+    blob `_ROWS_MINOR_PX` or more across (no far pair: clutter, which made most calls)."""
     u0, v0, u1, v1 = cand.blob.bbox_px
-    if v1 - v0 < 4:
+    if v1 - v0 < 4 or cand.blob.axes_px[1] >= _ROWS_MINOR_PX:
         return []
     crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
     hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
