@@ -6,6 +6,7 @@ alike, with or without calibrated distortion.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -71,6 +72,14 @@ class CircleImage:
     fully_in_view: bool
 
 
+@functools.lru_cache(maxsize=8)
+def _unit_rim(rim_points: int) -> NDArray[np.float64]:
+    t = np.linspace(0.0, math.tau, rim_points, endpoint=False)
+    rim = np.column_stack([np.cos(t), np.sin(t)])
+    rim.setflags(write=False)
+    return rim
+
+
 def circle_image(
     camera: CameraModel,
     forward_m: float,
@@ -81,21 +90,20 @@ def circle_image(
 ) -> CircleImage:
     """Image of a circle of `diameter_m` centred at (forward_m, lateral_m) on the floor,
     from `rim_points` projected rim points (32 give the area within 1 %)."""
-    t = np.linspace(0.0, math.tau, rim_points, endpoint=False)
-    r = diameter_m / 2
-    rim = np.column_stack([forward_m + r * np.cos(t), lateral_m + r * np.sin(t)])
+    rim = _unit_rim(rim_points) * (diameter_m / 2) + (forward_m, lateral_m)
     px = camera.ground_to_pixel(rim)
     uv = px.uv_px
     if not np.all(np.isfinite(uv)):
         return CircleImage(forward_m, diameter_m, 0.0, 0.0, 0.0, False)
     u, v = uv[:, 0], uv[:, 1]
-    area = 0.5 * abs(float(np.dot(u, np.roll(v, -1)) - np.dot(v, np.roll(u, -1))))
+    # shoelace: sum of u_i v_{i+1} - v_i u_{i+1} round the closed rim
+    twice = float(u[:-1] @ v[1:] - v[:-1] @ u[1:]) + float(u[-1] * v[0] - v[-1] * u[0])
     return CircleImage(
         forward_m=forward_m,
         diameter_m=diameter_m,
         width_px=float(u.max() - u.min()),
         height_px=float(v.max() - v.min()),
-        area_px=area,
+        area_px=0.5 * abs(twice),
         fully_in_view=bool(np.all(px.valid)),
     )
 
