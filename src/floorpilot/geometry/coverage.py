@@ -73,11 +73,13 @@ class CircleImage:
 
 
 @functools.lru_cache(maxsize=8)
-def _unit_rim(rim_points: int) -> NDArray[np.float64]:
+def _unit_rim(rim_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """cos t and sin t round the rim (read-only, computed once per rim size)."""
     t = np.linspace(0.0, math.tau, rim_points, endpoint=False)
-    rim = np.column_stack([np.cos(t), np.sin(t)])
-    rim.setflags(write=False)
-    return rim
+    cos_t, sin_t = np.cos(t), np.sin(t)
+    cos_t.setflags(write=False)
+    sin_t.setflags(write=False)
+    return cos_t, sin_t
 
 
 def circle_image(
@@ -90,14 +92,17 @@ def circle_image(
 ) -> CircleImage:
     """Image of a circle of `diameter_m` centred at (forward_m, lateral_m) on the floor,
     from `rim_points` projected rim points (32 give the area within 1 %)."""
-    rim = _unit_rim(rim_points) * (diameter_m / 2) + (forward_m, lateral_m)
+    cos_t, sin_t = _unit_rim(rim_points)
+    r = diameter_m / 2
+    # the same arithmetic, in the same order, as ever: sites generated from these ranges
+    # (route legs) stay bit for bit what they were
+    rim = np.column_stack([forward_m + r * cos_t, lateral_m + r * sin_t])
     px = camera.ground_to_pixel(rim)
     uv = px.uv_px
     if not np.all(np.isfinite(uv)):
         return CircleImage(forward_m, diameter_m, 0.0, 0.0, 0.0, False)
     u, v = uv[:, 0], uv[:, 1]
-    # shoelace: sum of u_i v_{i+1} - v_i u_{i+1} round the closed rim
-    twice = float(u[:-1] @ v[1:] - v[:-1] @ u[1:]) + float(u[-1] * v[0] - v[-1] * u[0])
+    twice = float(np.dot(u, np.roll(v, -1)) - np.dot(v, np.roll(u, -1)))  # shoelace
     return CircleImage(
         forward_m=forward_m,
         diameter_m=diameter_m,

@@ -99,7 +99,7 @@ def _third_seen(
     keeps no blob under T)."""
     x = 2 * b.ground_m[0] - a.ground_m[0]
     y = 2 * b.ground_m[1] - a.ground_m[1]
-    img = circle_image(camera, x, diameter_m, y, rim_points=24)  # one projection
+    img = circle_image(camera, x, diameter_m, y, rim_points=32)  # one projection
     return img.fully_in_view and img.area_px >= least_px
 
 
