@@ -69,10 +69,10 @@ def forward_sightings(frame: FrameResult, colour: str, travel: Travel) -> tuple[
             dx, dy = (lx - sx, ly - sy) if travel is Travel.OUTBOUND else (sx - lx, sy - ly)
             arrow = math.atan2(dy, dx)
             if p.partial:  # Home: small, large, small; Destination: large, small, large
-                far, near = (
+                middle, end = (
                     ((lx, ly), (sx, sy)) if goal is PatternKind.HOME else ((sx, sy), (lx, ly))
                 )
-                third = (2 * far[0] - near[0], 2 * far[1] - near[1])
+                third = (2 * middle[0] - end[0], 2 * middle[1] - end[1])  # beyond the middle
         elif p.kind is not goal:
             continue
         nearest = min(math.hypot(*c.ground_m) for c in p.circles)

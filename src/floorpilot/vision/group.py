@@ -90,9 +90,7 @@ def _sizes_differ(a: Ring, b: Ring, patterns: PatternsConfig) -> bool:
     return large.radius_m >= _RATIO_FLOOR * nominal * small.radius_m
 
 
-def _third_seen(
-    a: Ring, b: Ring, diameter_m: float, camera: CameraModel, least_px: float
-) -> bool:
+def _third_seen(a: Ring, b: Ring, diameter_m: float, camera: CameraModel, least_px: float) -> bool:
     """Would a circle of `diameter_m` continuing the line a → b (one spacing beyond b) be
     wholly in the image, and image to at least `least_px` pixels? Only then can the frame
     tell whether it is there (`verify.third_circle` judges whole circles only; segmentation
