@@ -215,10 +215,10 @@ def ring_from_fit(
     allowed = 0.15 + 1.0 / max(blob.axes_px[1], 1.0)
     if rel > allowed:
         return BlobRejection.NOT_ELLIPSE
-    lateral = lateral_radius_m is not None and lateral_radius_m < radius
-    if lateral_radius_m is not None:
-        radius = min(radius, lateral_radius_m)
-    size = lateral_size_class(radius, config) if lateral else size_class(radius, config)
+    if lateral_radius_m is not None and lateral_radius_m < radius:
+        radius, size = lateral_radius_m, lateral_size_class(lateral_radius_m, config)
+    else:
+        size = size_class(radius, config)
     if size is None:
         return BlobRejection.WRONG_SIZE
     fit = max(0.0, min(1.0, shape_fit)) * math.exp(-((rel / allowed) ** 2))

@@ -29,7 +29,7 @@ from floorpilot.vision.result import BlobRejection, GroupRejection, RejectedBlob
 from floorpilot.vision.segment import Thresholds
 from floorpilot.vision.split import split_merged, split_rows
 from floorpilot.vision.tracking import KnownPaths, is_known_path
-from floorpilot.vision.verify import complete_triples, paper_share
+from floorpilot.vision.verify import complete_triples, on_paper
 
 __all__ = ["colour_groupings"]
 
@@ -185,12 +185,11 @@ def _printed(
 ) -> tuple[list[Grouping], list[RejectedGroup]]:
     """The groupings with paper round a circle (`verify.paper_share` ≥ `paper_min`), and the
     others rejected as `no_paper`. Paths the previous frame had (`known`) passed already;
-    nothing is judged with paper_min 0 or a frame whose median brightness is not measured."""
-    if paper_min <= 0 or thr.median_v >= 255:
-        return groupings, []
+    nothing is judged with paper_min 0 or a frame whose median brightness is not measured
+    (`verify.on_paper`)."""
     kept, dropped = [], []
     for g in groupings:
-        if any(g is k for k in known) or paper_share(g, frame, thr.median_v, camera) >= paper_min:
+        if any(g is k for k in known) or on_paper(g, frame, camera, thr.median_v, paper_min):
             kept.append(g)
         else:
             centroids = tuple(r.blob.centroid_px for r in g.rings)

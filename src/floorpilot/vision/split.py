@@ -37,10 +37,7 @@ def split_merged(
     than in the bled gaps: cores are the blob's strongest pixels at rising levels; the first
     level that gives 2..`max_parts` cores seeds a watershed over the blob, which gives each
     circle back its rim. [] when no level separates it."""
-    u0, v0, u1, v1 = cand.blob.bbox_px
-    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
-    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
-    strength = 255 - hsv[..., 2] if by_value else hsv[..., 1]
+    crop, strength = _crop_strength(cand, frame, by_value)
     inside = cand.mask > 0
     values = strength[inside]
     if values.size < 2 * t_min_area_px:
@@ -62,10 +59,7 @@ def split_merged(
             area = int(part.sum())
             if area < t_min_area_px // 2:  # a part of a blob that passed T
                 continue
-            x, y, w, h = cv2.boundingRect(part)
-            sub = np.ascontiguousarray(part[y : y + h, x : x + w])
-            row = np.array([x, y, w, h, area], np.int32)
-            parts.append(measure_component(sub, row, cand.blob.colour, (u0, v0), image_size_px))
+            parts.append(_measured(part, area, cand, image_size_px))
         if len(parts) >= 2:
             return parts
     return []
@@ -87,13 +81,11 @@ def split_rows(
     whose ink is weakest. The blob is cut there when each side has a row at least twice as
     strongly inked; [] when no row separates it (or a side is under T/2), and at once for a
     blob `_ROWS_MINOR_PX` or more across (no far pair: clutter, which made most calls)."""
-    u0, v0, u1, v1 = cand.blob.bbox_px
+    v0, v1 = cand.blob.bbox_px[1], cand.blob.bbox_px[3]
     if v1 - v0 < 4 or cand.blob.axes_px[1] >= _ROWS_MINOR_PX:
         return []
-    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
-    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
-    strength = (255 - hsv[..., 2] if by_value else hsv[..., 1]).astype(np.float64)
-    rows = (strength * (cand.mask > 0)).sum(axis=1)
+    _, strength = _crop_strength(cand, frame, by_value)
+    rows = (strength.astype(np.float64) * (cand.mask > 0)).sum(axis=1)
     inner = np.arange(1, len(rows) - 1)
     seams = [r for r in inner if 2 * rows[r] <= min(rows[:r].max(), rows[r + 1 :].max())]
     if not seams:
@@ -107,12 +99,30 @@ def split_rows(
         if area < t_min_area_px // 2:
             return []
         x, y, w, h = cv2.boundingRect(part)
-        sub = np.ascontiguousarray(part[y : y + h, x : x + w])
-        if components(sub)[0] != 2:  # a side in pieces is not one circle
-            return []
-        row = np.array([x, y, w, h, area], np.int32)
-        parts.append(measure_component(sub, row, cand.blob.colour, (u0, v0), image_size_px))
+        if components(np.ascontiguousarray(part[y : y + h, x : x + w]))[0] != 2:
+            return []  # a side in pieces is not one circle
+        parts.append(_measured(part, area, cand, image_size_px))
     return parts
+
+
+def _crop_strength(cand: BlobCandidate, frame: Image, by_value: bool) -> tuple[Image, Image]:
+    """The frame over the blob's bounding box, and its ink strength there: saturation, or
+    darkness (255 − V) for value-segmented colours."""
+    u0, v0, u1, v1 = cand.blob.bbox_px
+    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
+    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
+    return crop, (255 - hsv[..., 2] if by_value else hsv[..., 1])
+
+
+def _measured(
+    part: Image, area: int, cand: BlobCandidate, image_size_px: tuple[int, int]
+) -> BlobCandidate:
+    """One part (a 0/1 mask over the blob's bounding box) measured as a blob of its own."""
+    x, y, w, h = cv2.boundingRect(part)
+    sub = np.ascontiguousarray(part[y : y + h, x : x + w])
+    row = np.array([x, y, w, h, area], np.int32)
+    u0, v0 = cand.blob.bbox_px[:2]
+    return measure_component(sub, row, cand.blob.colour, (u0, v0), image_size_px)
 
 
 def _watershed_labels(crop: Image, labels: Image, seeds: list[int]) -> NDArray[np.int32]:

@@ -124,7 +124,10 @@ def complete_triples(
             (PatternKind.DESTINATION, (2 * sx - lx, 2 * sy - ly), r_large, CircleSize.LARGE),
         ):
             third = third_circle(frame, thr, g.colour, centre, radius, size, camera)
-            if third is None or (paper is not None and not on_paper(third, frame, camera, *paper)):
+            if third is None:
+                continue
+            alone = Grouping(PatternKind.PATH, g.colour, (third,), None, 1.0)
+            if paper is not None and not on_paper(alone, frame, camera, *paper):
                 continue
             middle, end = (large, small) if kind is PatternKind.HOME else (small, large)
             tail, head = sorted((end, third), key=lambda r: math.hypot(*r.ground_m))
@@ -142,6 +145,15 @@ def complete_triples(
 
 _PAPER_S_MAX = 45  # paper: saturation at most this (OpenCV 0–255) ...
 _PAPER_RING = (1.15, 1.4)  # ... in a ring this many radii round a circle (inside an A3 sheet)
+_PAPER_T = np.linspace(0.0, math.tau, 48, endpoint=False)
+# the sample points round a circle of radius 1, (144, 2): 48 angles at 3 radii in that ring
+_PAPER_SAMPLES = np.vstack(
+    [
+        k * np.column_stack([np.cos(_PAPER_T), np.sin(_PAPER_T)])
+        for k in np.linspace(*_PAPER_RING, 3)
+    ]
+)
+_PAPER_SAMPLES.setflags(write=False)
 
 
 def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel) -> float:
@@ -149,9 +161,7 @@ def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel)
     patterns are printed on: pale (S ≤ 45) and at least as bright as the frame's median. A
     floor's own motif discs that line up like a pattern (tiles, checker) have none; 1.0 when
     no ring is in view (nothing to judge by)."""
-    t = np.linspace(0.0, math.tau, 48, endpoint=False)
-    unit = np.column_stack([np.cos(t), np.sin(t)])
-    ring_pts = np.vstack([k * unit for k in np.linspace(*_PAPER_RING, 3)])  # (144, 2)
+    ring_pts = _PAPER_SAMPLES
     pts = np.vstack([np.asarray(r.ground_m) + r.radius_m * ring_pts for r in g.rings])
     px = camera.ground_to_pixel(pts)  # every ring in one projection
     h, w = frame.shape[:2]
@@ -173,11 +183,10 @@ def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel)
 
 
 def on_paper(
-    ring: Ring, frame: Image, camera: CameraModel, median_v: float, paper_min: float
+    g: Grouping, frame: Image, camera: CameraModel, median_v: float, paper_min: float
 ) -> bool:
-    """Whether one circle has paper round it (`paper_share` of it alone ≥ `paper_min`);
-    always true with `paper_min` 0 or an unmeasured median."""
+    """Whether the grouping shows paper round a circle (`paper_share` ≥ `paper_min`);
+    always true with `paper_min` 0 or a frame whose median brightness is not measured."""
     if paper_min <= 0 or median_v >= 255:
         return True
-    alone = Grouping(PatternKind.PATH, ring.blob.colour, (ring,), None, 1.0)
-    return paper_share(alone, frame, median_v, camera) >= paper_min
+    return paper_share(g, frame, median_v, camera) >= paper_min
