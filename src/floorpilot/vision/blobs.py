@@ -29,6 +29,7 @@ __all__ = [
     "measure_component",
     "moment_ellipse",
     "reclose",
+    "touches_border",
 ]
 
 Image = NDArray[Any]
@@ -42,6 +43,12 @@ class BlobCandidate:
     blob: Blob
     contour_px: NDArray[np.float64]
     mask: Image
+
+
+def touches_border(bbox_px: tuple[int, int, int, int], size_px: tuple[int, int]) -> bool:
+    """Whether a bounding box (u0, v0, u1, v1, inclusive) reaches the image's border."""
+    u0, v0, u1, v1 = bbox_px
+    return u0 <= 0 or v0 <= 0 or u1 >= size_px[0] - 1 or v1 >= size_px[1] - 1
 
 
 def moment_ellipse(m: dict[str, float]) -> tuple[tuple[float, float], tuple[float, float], float]:
@@ -135,7 +142,7 @@ def measure_component(
     x, y, w, h = (int(v) for v in stats_row[:4])
     ou, ov = offset
     bbox = (x + ou, y + ov, x + ou + w - 1, y + ov + h - 1)
-    edge = bbox[0] <= 0 or bbox[1] <= 0 or bbox[2] >= size[0] - 1 or bbox[3] >= size[1] - 1
+    edge = touches_border(bbox, size)
     m = cv2.moments(comp, binaryImage=True)
     (cu, cv), axes, angle = moment_ellipse(m)
     contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)

@@ -61,13 +61,6 @@ def _erase(ink: Image, ring: Ring, offset: tuple[int, int]) -> None:
     cv2.ellipse(ink, centre, axes, math.degrees(b.angle_rad), 0, 360, 0, -1)
 
 
-def _inside(ring: Ring, size: tuple[int, int]) -> bool:
-    """Whether the ring's blob is clear of the image border (a small circle found by its
-    place alone must show whole)."""
-    u0, v0, u1, v1 = ring.blob.bbox_px
-    return u0 > 0 and v0 > 0 and u1 < size[0] - 1 and v1 < size[1] - 1
-
-
 def find_partners(
     lone: list[Ring],
     frame: Image,
@@ -102,7 +95,7 @@ def find_partners(
             small = third_circle(
                 frame, thr, large.blob.colour, centre, r_small, CircleSize.SMALL, camera
             )
-            if small is not None and _inside(small, (w, h)):
+            if small is not None and not small.blob.touches_edge:  # found by place: whole
                 found.append((small, large))
                 break
     return found

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from floorpilot.config import PatternsConfig
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
-from floorpilot.vision.blobs import moment_ellipse
+from floorpilot.vision.blobs import moment_ellipse, touches_border
 from floorpilot.vision.group import Grouping, Ring
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import Thresholds, label_image, to_hsv
@@ -90,7 +90,7 @@ def third_circle(
     if not ground.valid[0]:
         return None
     bbox = (int(xs.min()) + wu0, int(ys.min()) + wv0, int(xs.max()) + wu0, int(ys.max()) + wv0)
-    blob = Blob(colour, float(m["m00"]), centroid, bbox, axes, angle, False)
+    blob = Blob(colour, float(m["m00"]), centroid, bbox, axes, angle, touches_border(bbox, (w, h)))
     gx, gy = (float(v) for v in ground.xy_m[0])
     return Ring(blob, (gx, gy), radius_m, size, filled / area)
 
