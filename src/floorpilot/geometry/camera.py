@@ -170,10 +170,18 @@ class CameraModel:
 
     def opencv_pose(self) -> tuple[FloatArray, FloatArray]:
         """(R_cam_from_robot, t) such that p_cam = R @ p_robot + t, as cv2 expects."""
-        r_cw = self.rotation_world_from_camera.T
-        return r_cw, -r_cw @ self.centre_m
+        r_cw, t = self._pose
+        return r_cw.copy(), t.copy()
 
-    @property
+    @cached_property
+    def _pose(self) -> tuple[FloatArray, FloatArray]:
+        """`opencv_pose`, computed once (read-only: every projection uses it)."""
+        r_cw = self.rotation_world_from_camera.T
+        t = -r_cw @ self.centre_m
+        t.setflags(write=False)
+        return r_cw, t
+
+    @cached_property
     def has_distortion(self) -> bool:
         return any(c != 0.0 for c in self.distortion)
 
@@ -205,22 +213,30 @@ class CameraModel:
 
     # ---- pinhole ----------------------------------------------------------------------------
     def _pinhole_ground_to_pixel(self, xy: FloatArray) -> PixelPoints:
-        r_cw, t = self.opencv_pose()
-        world = np.column_stack([xy, np.zeros(len(xy))])
+        r_cw, t = self._pose
+        world = np.zeros((len(xy), 3))
+        world[:, :2] = xy
         cam = world @ r_cw.T + t
         z = cam[:, 2]
         behind = ~(z > 1e-12)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        any_behind = bool(behind.any())
+        if any_behind or not np.isfinite(z).all():
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x, y = cam[:, 0] / z, cam[:, 1] / z
+        else:  # the usual case: every point in front, nothing to silence
             x, y = cam[:, 0] / z, cam[:, 1] / z
-        xd, yd = _distort(x, y, self.distortion) if self.has_distortion else (x, y)
-        uv = np.column_stack([self.fx_px * xd + self.cx_px, self.fy_px * yd + self.cy_px])
-        status = np.full(len(xy), ProjectionStatus.OK, dtype=np.int8)
+        distorted = self.has_distortion
+        xd, yd = _distort(x, y, self.distortion) if distorted else (x, y)
+        uv = np.empty((len(xy), 2))
+        uv[:, 0] = self.fx_px * xd + self.cx_px
+        uv[:, 1] = self.fy_px * yd + self.cy_px
         outside = ~self.in_image(uv)
-        if self.has_distortion:  # beyond the lens model's reach distortion folds back
+        if distorted:  # beyond the lens model's reach distortion folds back
             outside |= (x * x + y * y) > self._max_valid_radius2
-        status[outside] = ProjectionStatus.OUTSIDE_IMAGE
-        status[behind] = ProjectionStatus.BEHIND_CAMERA
-        uv[behind] = np.nan
+        status = outside.astype(np.int8)  # OK 0, OUTSIDE_IMAGE 1
+        if any_behind:
+            status[behind] = ProjectionStatus.BEHIND_CAMERA
+            uv[behind] = np.nan
         return PixelPoints(uv_px=uv, status=status)
 
     def _pinhole_pixel_to_ground(self, uv: FloatArray) -> GroundPoints:
@@ -232,14 +248,21 @@ class CameraModel:
         rays = np.column_stack([x, y, np.ones_like(x)]) @ self.rotation_world_from_camera.T
         down = -rays[:, 2]
         hits = down > 1e-12
-        with np.errstate(divide="ignore", invalid="ignore"):
-            scale = np.where(hits, self.height_m / down, np.nan)
+        all_hit = bool(hits.all())
+        if all_hit:  # the usual case: every ray meets the floor
+            scale = self.height_m / down
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                scale = np.where(hits, self.height_m / down, np.nan)
         xy = rays[:, :2] * scale[:, None]
-        status = np.full(len(uv), ProjectionStatus.OK, dtype=np.int8)
-        status[~self.in_image(uv)] = ProjectionStatus.OUTSIDE_IMAGE
-        status[~converged] = ProjectionStatus.UNDISTORT_FAILED
-        status[~hits] = ProjectionStatus.ABOVE_HORIZON
-        xy[~hits | ~converged] = np.nan
+        status = (~self.in_image(uv)).astype(np.int8)  # OK 0, OUTSIDE_IMAGE 1
+        all_converged = bool(converged.all())
+        if not all_converged:
+            status[~converged] = ProjectionStatus.UNDISTORT_FAILED
+        if not all_hit:
+            status[~hits] = ProjectionStatus.ABOVE_HORIZON
+        if not (all_hit and all_converged):
+            xy[~hits | ~converged] = np.nan
         return GroundPoints(xy_m=xy, status=status)
 
     @cached_property

@@ -102,7 +102,8 @@ def circle_image(
     if not np.all(np.isfinite(uv)):
         return CircleImage(forward_m, diameter_m, 0.0, 0.0, 0.0, False)
     u, v = uv[:, 0], uv[:, 1]
-    twice = float(np.dot(u, np.roll(v, -1)) - np.dot(v, np.roll(u, -1)))  # shoelace
+    next_u, next_v = np.concatenate((u[1:], u[:1])), np.concatenate((v[1:], v[:1]))
+    twice = float(np.dot(u, next_v) - np.dot(v, next_u))  # shoelace
     return CircleImage(
         forward_m=forward_m,
         diameter_m=diameter_m,

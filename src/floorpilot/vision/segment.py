@@ -65,12 +65,6 @@ class Thresholds:
     def bit(self, colour: str) -> int:
         return 1 << self.names.index(colour)
 
-    @functools.cached_property
-    def channel_luts(self) -> tuple[Image, Image, Image]:
-        """The H, S and V tables as contiguous one-channel tables."""
-        h, s, v = (np.ascontiguousarray(self.lut[:, 0, c]) for c in range(3))
-        return h, s, v
-
 
 # Hue colours need V of at least this fraction of the frame's median: darker pixels' hue and
 # saturation are noise. Far black paths in the accuracy benchmark imaged at 0.15–0.2 of the
@@ -261,11 +255,11 @@ def adaptive_thresholds(
 
 def label_image(hsv: Image, thresholds: Thresholds) -> Image:
     """Step 2 (ii)–(v): uint8 label image, bit k set where colour k passes, 0 elsewhere.
-    (Each channel through its own one-channel table: OpenCV's three-channel table lookup
-    takes three times as long.)"""
-    h, s, v = cv2.split(hsv)
-    th, ts, tv = thresholds.channel_luts
-    return cv2.bitwise_and(cv2.bitwise_and(cv2.LUT(h, th), cv2.LUT(s, ts)), cv2.LUT(v, tv))
+    (One three-channel table lookup, then the AND of its channels read in place: splitting
+    the channels first costs a copy of every pixel.)"""
+    looked = cv2.LUT(hsv, thresholds.lut)
+    both = cv2.bitwise_and(looked[..., 0], looked[..., 1])
+    return cv2.bitwise_and(both, looked[..., 2], dst=both)
 
 
 @functools.lru_cache(maxsize=64)
