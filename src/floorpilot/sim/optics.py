@@ -37,6 +37,7 @@ __all__ = [
 ]
 
 F32 = NDArray[Any]  # float32 images; OpenCV's stubs type its results loosely
+I16 = NDArray[Any]  # int16 images (the frame in 1/32 DN), typed as loosely
 
 
 class LightClass(StrEnum):
@@ -107,6 +108,7 @@ class PhotometricSensor:
     _LOW = 4  # gain maps are built at 1/4 resolution: they are smooth
     _ONE = 32  # fixed point of the frame: int16 counts per DN (up to 1023 DN, then saturated)
     _Z_ONE = 4096  # fixed point of the noise bank: counts per σ (up to ±8 σ)
+    _STRIP_ROWS = 48  # rows per strip of the pointwise passes: ~1/3 MB of buffers, cache-sized
 
     def __init__(
         self, width_px: int, height_px: int, params: CameraPhotometry, rng: np.random.Generator
@@ -132,12 +134,16 @@ class PhotometricSensor:
         self.vignette_low = (1 - params.vignetting * r2).astype(np.float32)
         # Work buffers, reused every frame: allocating (and page-faulting) fresh full-frame
         # float arrays costs as much as the arithmetic itself.
+        # The pointwise passes work a strip of rows at a time in strip buffers (see capture).
         full = (height_px, width_px, 3)
         self._buffers: dict[str, NDArray[Any]] = {
-            name: np.empty(full, np.int16)
-            for name in ("albedo", "gain", "out", "blur", "sigma", "noise")
+            name: np.empty(full, np.int16) for name in ("gain", "out", "blur", "blotches")
         }
-        self._buffers["clean"] = np.empty(full, np.uint8)
+        strip = (min(self._STRIP_ROWS, height_px), width_px, 3)
+        self._strips: dict[str, NDArray[Any]] = {
+            name: np.empty(strip, np.int16) for name in ("albedo", "out", "mixed", "sigma", "noise")
+        }
+        self._strips["clean"] = np.empty(strip, np.uint8)
         # the chroma suppression's mix: keep · I + (1 − keep) · (each row the BGR luma weights)
         luma = np.array([0.114, 0.587, 0.299], np.float32)
         self._identity = np.eye(3)
@@ -150,7 +156,7 @@ class PhotometricSensor:
 
     @property
     def nbytes(self) -> int:
-        buffers = sum(b.nbytes for b in self._buffers.values())
+        buffers = sum(b.nbytes for b in (*self._buffers.values(), *self._strips.values()))
         return int(
             self._bank.nbytes + self._chroma_bank.nbytes + self.vignette_low.nbytes + buffers
         )
@@ -181,49 +187,122 @@ class PhotometricSensor:
         """`sqrt_albedo`: (H, W, 3) 255·√(linear albedo) (the sRGB DN), glare included, as
         uint8 or, where it has fractions or exceeds 255, float32; `irradiance_low`: (H/4, W/4)
         float32 relative illuminance; `blur`: (defocus σ px, motion streak px). Returns the
-        sRGB uint8 frame."""
-        p = self.params
-        b = self._buffers
-        one = self._ONE
+        sRGB uint8 frame.
+
+        The per-pixel passes run a strip of `_STRIP_ROWS` rows at a time, so their strip
+        buffers stay in the CPU cache: each is pointwise, so the frame is the same as one
+        pass over the whole frame per step. Only the blur needs the whole exposed frame."""
         c = self.encode_scale(exposure)
-        e_per_albedo = exposure.lux * p.electrons_per_lux * exposure.exposure
-        root = cv2.sqrt(cv2.multiply(self.vignette_low, irradiance_low, scale=e_per_albedo))
-        per_channel = [c * math.sqrt(w) / 255.0 for w in self.white_balance.tolist()]  # BGR
-        size = (self.width_px, self.height_px)
-        if sqrt_albedo.dtype == np.uint8:  # the usual case: all in int16
-            # the gain map in int16 counts, scaled to fill the int16 range
-            gain_one = 32767 / max(float(root.max()) * max(per_channel), 1e-30)
-            gain_low = cv2.merge(
-                [cv2.multiply(root, k * gain_one, dtype=cv2.CV_16S) for k in per_channel]
-            )
-            gain16 = cv2.resize(gain_low, size, dst=b["gain"], interpolation=cv2.INTER_LINEAR)
-            np.copyto(b["albedo"], sqrt_albedo)
-            out = cv2.multiply(b["albedo"], gain16, dst=b["out"], scale=one / gain_one)
-        else:
-            gain_low = cv2.merge([root * np.float32(k) for k in per_channel])
-            gain = cv2.resize(gain_low, size, interpolation=cv2.INTER_LINEAR)
-            out = cv2.multiply(sqrt_albedo, gain, dst=b["out"], scale=one, dtype=cv2.CV_16S)
+        gain, gain_scale = self._gain_map(irradiance_low, exposure, c, sqrt_albedo.dtype)
         defocus, streak = blur
-        if defocus > 0:  # the kernel reaches 3 σ (OpenCV's default for float is 4 σ)
-            k = 2 * math.ceil(3 * defocus) + 1
-            out = cv2.GaussianBlur(out, (k, k), defocus, dst=b["blur"])
-        if streak >= 2:
-            out = cv2.blur(out, (streak, 1), dst=b["out"] if out is b["blur"] else b["blur"])
-        strength = (exposure.gain - 1) / max(p.max_gain - 1, 1e-9)
-        if strength > 0:
-            out = self._chroma_faults(out, c, strength, rng)
-        clean = cv2.convertScaleAbs(out, dst=b["clean"], alpha=1 / one)
+        blurred = defocus > 0 or streak >= 2
+        if blurred:
+            out = self._blurred(self._exposed(sqrt_albedo, gain, gain_scale), defocus, streak)
+        strength = (exposure.gain - 1) / max(self.params.max_gain - 1, 1e-9)
+        chroma = self._chroma_faults(c, strength, rng) if strength > 0 else None
         if c not in self._sigma_tables:
             if len(self._sigma_tables) >= 8:
                 self._sigma_tables.clear()
             self._sigma_tables[c] = self._sigma_table(c)
         table, sigma_one = self._sigma_tables[c]
-        sigma = cv2.LUT(clean, table, dst=b["sigma"])
         offset = int(rng.integers(0, self._frame_size))
         z = self._bank[offset : offset + self._frame_size].reshape(self.height_px, self.width_px, 3)
-        noise = cv2.multiply(z, sigma, dst=b["noise"], scale=one / (self._Z_ONE * sigma_one))
-        # out + noise in DN, rounded and saturated to 0–255; a new frame
-        return cv2.addWeighted(out, 1 / one, noise, 1 / one, 0.0, dtype=cv2.CV_8U)
+        noise_scale = self._ONE / (self._Z_ONE * sigma_one)
+        frame = np.empty((self.height_px, self.width_px, 3), np.uint8)
+        s = self._strips
+        for r0 in range(0, self.height_px, self._STRIP_ROWS):
+            rows = slice(r0, min(r0 + self._STRIP_ROWS, self.height_px))
+            n = rows.stop - r0
+            if blurred:
+                out_rows = out[rows]
+            else:
+                out_rows = self._exposed_rows(
+                    sqrt_albedo[rows], gain[rows], gain_scale, s["albedo"][:n], s["out"][:n]
+                )
+            if chroma is not None:
+                mix, big = chroma
+                out_rows = cv2.transform(out_rows, mix, dst=s["mixed"][:n])
+                cv2.add(out_rows, big[rows], dst=out_rows)
+            self._noisy_rows(out_rows, z[rows], table, noise_scale, frame[rows])
+        return frame
+
+    def _gain_map(
+        self, irradiance_low: F32, exposure: Exposure, c: float, dtype: np.dtype[Any]
+    ) -> tuple[NDArray[Any], float]:
+        """The full-resolution per-pixel gain (vignetting, irradiance, exposure, white balance,
+        encode scale c) and the scale that turns albedo · gain into the 1/32 DN int16 frame:
+        for uint8 albedo an int16 map scaled to fill the int16 range, else float32."""
+        p = self.params
+        e_per_albedo = exposure.lux * p.electrons_per_lux * exposure.exposure
+        root = cv2.sqrt(cv2.multiply(self.vignette_low, irradiance_low, scale=e_per_albedo))
+        per_channel = [c * math.sqrt(w) / 255.0 for w in self.white_balance.tolist()]  # BGR
+        size = (self.width_px, self.height_px)
+        if dtype == np.uint8:  # the usual case: all in int16
+            gain_one = 32767 / max(float(root.max()) * max(per_channel), 1e-30)
+            gain_low = cv2.merge(
+                [cv2.multiply(root, k * gain_one, dtype=cv2.CV_16S) for k in per_channel]
+            )
+            gain16 = cv2.resize(
+                gain_low, size, dst=self._buffers["gain"], interpolation=cv2.INTER_LINEAR
+            )
+            return gain16, self._ONE / gain_one
+        gain_low = cv2.merge([root * np.float32(k) for k in per_channel])
+        return cv2.resize(gain_low, size, interpolation=cv2.INTER_LINEAR), float(self._ONE)
+
+    def _exposed(self, sqrt_albedo: NDArray[Any], gain: NDArray[Any], scale: float) -> I16:
+        """The clean int16 frame (1/32 DN) of the whole image, strip by strip, in the
+        "out" buffer."""
+        out = self._buffers["out"]
+        s = self._strips
+        for r0 in range(0, self.height_px, self._STRIP_ROWS):
+            rows = slice(r0, min(r0 + self._STRIP_ROWS, self.height_px))
+            n = rows.stop - r0
+            self._exposed_rows(sqrt_albedo[rows], gain[rows], scale, s["albedo"][:n], out[rows])
+        return out
+
+    @staticmethod
+    def _exposed_rows(
+        sqrt_albedo: NDArray[Any],
+        gain: NDArray[Any],
+        scale: float,
+        albedo16: I16,
+        dst: I16,
+    ) -> I16:
+        """albedo · gain · `scale`, rounded into the int16 rows `dst`; uint8 albedo goes
+        through `albedo16` first (OpenCV's mixed-type multiply is several times slower)."""
+        if sqrt_albedo.dtype == np.uint8:
+            np.copyto(albedo16, sqrt_albedo)
+            return cv2.multiply(albedo16, gain, dst=dst, scale=scale)
+        return cv2.multiply(sqrt_albedo, gain, dst=dst, scale=scale, dtype=cv2.CV_16S)
+
+    def _blurred(self, out: I16, defocus_px: float, streak_px: int) -> I16:
+        """Defocus (Gaussian σ `defocus_px`, the kernel reaching 3 σ; OpenCV's default for
+        float is 4 σ) and a horizontal motion streak of `streak_px`, on the int16 frame."""
+        b = self._buffers
+        if defocus_px > 0:
+            k = 2 * math.ceil(3 * defocus_px) + 1
+            out = cv2.GaussianBlur(out, (k, k), defocus_px, dst=b["blur"])
+        if streak_px >= 2:
+            out = cv2.blur(out, (streak_px, 1), dst=b["out"] if out is b["blur"] else b["blur"])
+        return out
+
+    def _noisy_rows(
+        self,
+        out: I16,
+        z: I16,
+        table: I16,
+        noise_scale: float,
+        dst: NDArray[Any],
+    ) -> None:
+        """Rows of the int16 frame `out` (1/32 DN) plus their noise, rounded and saturated to
+        0–255 into `dst`: σ looked up from the clean value, times the bank's normals `z`."""
+        s = self._strips
+        n = len(out)
+        one = self._ONE
+        clean = cv2.convertScaleAbs(out, dst=s["clean"][:n], alpha=1 / one)
+        sigma = cv2.LUT(clean, table, dst=s["sigma"][:n])
+        noise = cv2.multiply(z, sigma, dst=s["noise"][:n], scale=noise_scale)
+        cv2.addWeighted(out, 1 / one, noise, 1 / one, 0.0, dst=dst, dtype=cv2.CV_8U)
 
     def _sigma_table(self, c: float) -> tuple[NDArray[np.int16], int]:
         """σ of the encoded output for each clean output value (shot + read noise), in
@@ -235,15 +314,14 @@ class PhotometricSensor:
         return np.rint(sigma * one).astype(np.int16), one
 
     def _chroma_faults(
-        self, out: NDArray[Any], c: float, strength: float, rng: np.random.Generator
-    ) -> NDArray[Any]:
-        """High gain: chroma suppression (desaturation) and low-frequency colour blotches, on
-        the int16 frame (1/32 DN)."""
+        self, c: float, strength: float, rng: np.random.Generator
+    ) -> tuple[F32, I16]:
+        """High gain: chroma suppression (desaturation) and low-frequency colour blotches, for
+        the int16 frame (1/32 DN): the 3×3 colour mix to apply to each pixel, then the
+        blotches to add (full resolution, int16)."""
         p = self.params
         keep = 1 - p.chroma_suppression * strength
         mix = (keep * self._identity + (1 - keep) * self._luma_rows).astype(np.float32)
-        b = self._buffers
-        out = cv2.transform(out, mix, dst=b["blur"] if out is b["out"] else b["out"])
         blot = self._chroma_bank[int(rng.integers(len(self._chroma_bank)))]
         oy, ox = (int(v) for v in rng.integers(0, 4, size=2))
         small = blot[oy : oy + self.height_px // 16, ox : ox + self.width_px // 16]
@@ -251,7 +329,7 @@ class PhotometricSensor:
         big = cv2.resize(
             cv2.multiply(small, scale, dtype=cv2.CV_16S),  # rounded
             (self.width_px, self.height_px),
-            dst=b["noise"],  # free until the noise is drawn
+            dst=self._buffers["blotches"],
             interpolation=cv2.INTER_LINEAR,
         )
-        return cv2.add(out, big, dst=out)
+        return mix, big
