@@ -92,13 +92,9 @@ def metered_mean(sqrt_albedo: U8 | F32, irr_low: F32, low_size: tuple[int, int])
 
 def _metered(sqrt_albedo: U8 | F32, low_size: tuple[int, int]) -> U8 | F32:
     """The pixels the exposure meters: nearest neighbours at the sensor's low resolution
-    (every 4th row and column, a view, where the sizes divide exactly)."""
-    lw, lh = low_size
-    h, w = sqrt_albedo.shape[:2]
-    step = w // lw
-    if step * lw == w and step * lh == h:  # what INTER_NEAREST picks, without a copy
-        return sqrt_albedo[::step, ::step]
-    return cv2.resize(sqrt_albedo, (lw, lh), interpolation=cv2.INTER_NEAREST)
+    (every 4th row and column where the sizes divide exactly), as a contiguous copy: numpy
+    squares a strided view several times slower than OpenCV copies it."""
+    return cv2.resize(sqrt_albedo, low_size, interpolation=cv2.INTER_NEAREST)
 
 
 def jpeg_roundtrip(image: U8, quality: int) -> U8:
