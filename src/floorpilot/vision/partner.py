@@ -11,7 +11,9 @@ floor position is one spacing away is checked like a missing third circle
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import cv2
@@ -22,8 +24,9 @@ from floorpilot.config import PatternsConfig
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.group import Ring
-from floorpilot.vision.segment import Thresholds, label_image, to_hsv
-from floorpilot.vision.verify import third_circle
+from floorpilot.vision.mixture import ink_line, mixture_mask
+from floorpilot.vision.segment import Thresholds
+from floorpilot.vision.verify import colour_ink, third_circle
 
 __all__ = ["find_partners"]
 
@@ -68,9 +71,13 @@ def find_partners(
     patterns: PatternsConfig,
     camera: CameraModel,
     spacing_tolerance: float,
+    *,
+    by_colour: bool = True,
 ) -> list[tuple[Ring, Ring]]:
     """(small, large) for each lone large ring (one colour, nearest first, at most
-    `_MAX_SEARCHES`) whose small circle shows in `thr`'s (lenient) mask one spacing away."""
+    `_MAX_SEARCHES`) whose small circle shows one spacing away: in `thr`'s (lenient) mask
+    (unless not `by_colour`), else among the pixels that mix the large circle's own ink
+    with its paper (`mixture.mixture_mask`), where a far sliver's washed-out colour shows."""
     h, w = frame.shape[:2]
     sp, r_small = patterns.spacing_m, patterns.small_diameter_m / 2
     found: list[tuple[Ring, Ring]] = []
@@ -80,22 +87,48 @@ def find_partners(
             continue
         u0, v0, u1, v1 = box
         crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
-        ink = ((label_image(to_hsv(crop), thr) & thr.bit(large.blob.colour)) > 0).astype(np.uint8)
-        _erase(ink, large, (u0, v0))  # a small circle along the view touches it there
-        n, _, stats, centroids = cv2.connectedComponentsWithStats(ink, connectivity=8)
-        pieces = [i for i in range(1, n) if stats[i, 4] >= _MIN_PIECE_PX]
-        if not pieces:
-            continue
-        uv = centroids[pieces] + (u0, v0)
-        ground = camera.pixel_to_ground(uv)
-        d = np.hypot(*(ground.xy_m - np.asarray(large.ground_m)).T)
-        near = ground.valid & (np.abs(d - sp) <= spacing_tolerance * sp)
-        for k in [k for k in np.argsort(np.abs(d - sp)) if near[k]][:_MAX_CHECKS]:
-            centre = (float(ground.xy_m[k, 0]), float(ground.xy_m[k, 1]))
-            small = third_circle(
-                frame, thr, large.blob.colour, centre, r_small, CircleSize.SMALL, camera
+        inks = [colour_ink(thr, large.blob.colour)] if by_colour else []
+        line = ink_line(frame, large.blob)
+        if line is not None:
+            inks.append(functools.partial(mixture_mask, line=line))
+        for ink_of in inks:
+            small = _partner(
+                ink_of, crop, (u0, v0), large, frame, thr, camera, sp, spacing_tolerance, r_small
             )
-            if small is not None and not small.blob.touches_edge:  # found by place: whole
+            if small is not None:
                 found.append((small, large))
                 break
     return found
+
+
+def _partner(
+    ink_of: Callable[[Image], NDArray[np.bool_]],
+    crop: Image,
+    offset: tuple[int, int],
+    large: Ring,
+    frame: Image,
+    thr: Thresholds,
+    camera: CameraModel,
+    spacing_m: float,
+    spacing_tolerance: float,
+    r_small: float,
+) -> Ring | None:
+    """The small circle of `large` among the ink (`ink_of`) of the window `crop` at
+    `offset`: a piece one spacing away that `verify.third_circle` confirms, whole."""
+    ink = ink_of(crop).astype(np.uint8)
+    _erase(ink, large, offset)  # a small circle along the view touches it there
+    n, _, stats, centroids = cv2.connectedComponentsWithStats(ink, connectivity=8)
+    pieces = [i for i in range(1, n) if stats[i, 4] >= _MIN_PIECE_PX]
+    if not pieces:
+        return None
+    ground = camera.pixel_to_ground(centroids[pieces] + offset)
+    d = np.hypot(*(ground.xy_m - np.asarray(large.ground_m)).T)
+    near = ground.valid & (np.abs(d - spacing_m) <= spacing_tolerance * spacing_m)
+    for k in [k for k in np.argsort(np.abs(d - spacing_m)) if near[k]][:_MAX_CHECKS]:
+        centre = (float(ground.xy_m[k, 0]), float(ground.xy_m[k, 1]))
+        small = third_circle(
+            frame, thr, large.blob.colour, centre, r_small, CircleSize.SMALL, camera, ink_of
+        )
+        if small is not None and not small.blob.touches_edge:  # found by place: whole
+            return small
+    return None

@@ -52,11 +52,13 @@ def colour_groupings(
     not checked again for a third circle."""
     rings, rejected = _rings(cands, frame, thr, config, camera)
     g, rg = group_metric(rings, config.patterns, config.detector, camera)
-    # not in a grainy frame: lone floor motifs found a "small circle" in its speckle as
-    # often as lone large circles found their own
-    lone = [] if thr.noisy else _lone_large(rings, g, config, camera)
+    lone = _lone_large(rings, g, config, camera)
+    if thr.noisy:  # grainy: a small circle imaging under T pixels is lost in the speckle
+        t_min = config.detector.t_min_area_px
+        reach_m = images_to_m(config.patterns.small_diameter_m, camera, t_min)
+        lone = [r for r in lone if math.hypot(*r.ground_m) <= reach_m]
     if lone:
-        g += _partnered(lone, g, frame, lenient(), config, camera)
+        g += _partnered(lone, g, frame, lenient(), config, camera, by_colour=not thr.noisy)
     known = [x for x in g if is_known_path(x, known_paths, config.patterns.spacing_m)]
     fresh = [x for x in g if not any(x is k for k in known)]
     if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
@@ -68,6 +70,7 @@ def colour_groupings(
             camera,
             config.detector.min_score,
             paper=(thr.median_v, config.detector.paper_min),
+            mixture_from_m=_partner_range_m(config, camera),
         )
     g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min)
     rg += unprinted
@@ -124,6 +127,13 @@ def _rings(
 _PARTNER_AREA_T = 4.0  # partners are sought where a small circle images under 4 T pixels
 
 
+def _partner_range_m(config: Config, camera: CameraModel) -> float:
+    """The range beyond which a small circle images under `_PARTNER_AREA_T` × T pixels."""
+    return images_to_m(
+        config.patterns.small_diameter_m, camera, _PARTNER_AREA_T * config.detector.t_min_area_px
+    )
+
+
 def _lone_large(
     rings: list[Ring], groupings: list[Grouping], config: Config, camera: CameraModel
 ) -> list[Ring]:
@@ -131,9 +141,7 @@ def _lone_large(
     missed (it would image under `_PARTNER_AREA_T` × T pixels; nearer, segmentation finds
     it, and nearly every partner found was beyond 3 m)."""
     used = {id(r) for g in groupings for r in g.rings}
-    least_m = images_to_m(
-        config.patterns.small_diameter_m, camera, _PARTNER_AREA_T * config.detector.t_min_area_px
-    )
+    least_m = _partner_range_m(config, camera)
     return [
         r
         for r in rings
@@ -151,17 +159,27 @@ def _partnered(
     lenient: Thresholds,
     config: Config,
     camera: CameraModel,
+    *,
+    by_colour: bool = True,
 ) -> list[Grouping]:
     """Patterns of lone large rings whose small circle segmentation missed
     (`partner.find_partners`), grouped and judged like any rings: the two large circles of
     a destination find the same small one, which is taken once (and a small circle that is
-    already part of a grouping not at all)."""
+    already part of a grouping not at all). Not `by_colour` in a grainy frame: there, lone
+    floor motifs found a "small circle" in the colour mask's speckle as often as lone large
+    circles found their own; only the ink's mix with the paper is looked for."""
     taken = [r.ground_m for g in groupings for r in g.rings]
     reach = config.patterns.small_diameter_m / 2
     smalls: list[Ring] = []
     larges: list[Ring] = []
     pairs = find_partners(
-        lone, frame, lenient, config.patterns, camera, config.detector.spacing_tolerance
+        lone,
+        frame,
+        lenient,
+        config.patterns,
+        camera,
+        config.detector.spacing_tolerance,
+        by_colour=by_colour,
     )
     for small, large in pairs:
         if any(math.dist(small.ground_m, p) < reach for p in taken):

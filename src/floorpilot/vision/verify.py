@@ -12,7 +12,9 @@ the projected circle and not its surroundings, and turns the pair into the whole
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -25,10 +27,17 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import moment_ellipse, touches_border
 from floorpilot.vision.group import Grouping, Ring
+from floorpilot.vision.mixture import InkLine, ink_line, mixture_mask
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 
-__all__ = ["complete_triples", "on_paper", "paper_share", "third_circle"]
+__all__ = [
+    "colour_ink",
+    "complete_triples",
+    "on_paper",
+    "paper_share",
+    "third_circle",
+]
 
 Image = NDArray[Any]
 _RIM_POINTS = 24
@@ -36,6 +45,15 @@ _FILLED = 0.35  # least share of the projected circle that must be ink
 _CLEAR = 0.12  # most share of its surroundings that may be ink
 _RING = 1.6  # the surroundings: out to this many radii
 _SCORE = 0.9  # a completed pattern's score, relative to its pair's
+
+
+def colour_ink(thr: Thresholds, colour: str) -> Callable[[Image], NDArray[np.bool_]]:
+    """Which pixels of a BGR crop `thr` labels as `colour`."""
+
+    def ink(crop: Image) -> NDArray[np.bool_]:
+        return np.asarray((label_image(to_hsv(crop), thr) & thr.bit(colour)) > 0)
+
+    return ink
 
 
 def third_circle(
@@ -46,8 +64,10 @@ def third_circle(
     radius_m: float,
     size: CircleSize,
     camera: CameraModel,
+    ink_of: Callable[[Image], NDArray[np.bool_]] | None = None,
 ) -> Ring | None:
-    """The circle of `colour` expected at `centre_m` (robot frame) if the frame shows one."""
+    """The circle of `colour` expected at `centre_m` (robot frame) if the frame shows one.
+    `ink_of(crop)`: which pixels of a BGR crop are ink (default: `thr`'s mask of `colour`)."""
     t = np.linspace(0.0, math.tau, _RIM_POINTS, endpoint=False)
     rim_m = np.column_stack(
         [centre_m[0] + radius_m * np.cos(t), centre_m[1] + radius_m * np.sin(t)]
@@ -63,7 +83,7 @@ def third_circle(
     wu0, wv0 = max(0, u0 - pad_u), max(0, v0 - pad_v)
     wu1, wv1 = min(w - 1, u1 + pad_u), min(h - 1, v1 + pad_v)
     crop = np.ascontiguousarray(frame[wv0 : wv1 + 1, wu0 : wu1 + 1])
-    ink = (label_image(to_hsv(crop), thr) & thr.bit(colour)) > 0
+    ink = (ink_of or colour_ink(thr, colour))(crop)
     disc = np.zeros(ink.shape, np.uint8)
     rim = uv - (wu0, wv0)
     cv2.fillPoly(disc, [np.round(rim).astype(np.int32)], 1)
@@ -103,13 +123,17 @@ def complete_triples(
     camera: CameraModel,
     min_score: float = 0.0,
     paper: tuple[float, float] | None = None,
+    mixture_from_m: float = math.inf,
 ) -> list[Grouping]:
     """Each whole (not `partial`) path pair whose third circle of a home or destination shows
     in the frame, as that home or destination; every other grouping as it is. A completion
     scoring under `min_score` (`detector.min_score`) is not taken: the pair stays a path.
     With `paper` = (the frame's median V, `detector.paper_min`), the third circle must have
     paper round it too (`on_paper`): a floor's own motif disc one spacing beyond a path
-    pattern's sheet is not its third circle."""
+    pattern's sheet is not its third circle. A third circle `mixture_from_m` or further
+    away that `thr`'s mask misses is looked for again among the pixels that mix the pair's
+    large circle's ink with its paper (`mixture.mixture_mask`): a far sliver's colour
+    washes out."""
     out = []
     r_small, r_large = patterns.small_diameter_m / 2, patterns.large_diameter_m / 2
     for g in groupings:
@@ -119,11 +143,19 @@ def complete_triples(
         small, large = g.rings
         sx, sy = small.ground_m
         lx, ly = large.ground_m
+        line: InkLine | None = None
+        measured = False
         for kind, centre, radius, size in (
             (PatternKind.HOME, (2 * lx - sx, 2 * ly - sy), r_small, CircleSize.SMALL),
             (PatternKind.DESTINATION, (2 * sx - lx, 2 * sy - ly), r_large, CircleSize.LARGE),
         ):
             third = third_circle(frame, thr, g.colour, centre, radius, size, camera)
+            if third is None and math.hypot(*centre) >= mixture_from_m:
+                if not measured:  # the pair's ink line, once for both places
+                    line, measured = ink_line(frame, large.blob), True
+                if line is not None:
+                    mixed = functools.partial(mixture_mask, line=line)
+                    third = third_circle(frame, thr, g.colour, centre, radius, size, camera, mixed)
             if third is None:
                 continue
             alone = Grouping(PatternKind.PATH, g.colour, (third,), None, 1.0)

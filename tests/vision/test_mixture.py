@@ -1,0 +1,147 @@
+"""Ink found by its mix with the paper: the colour line, the mask, and the far circles it
+finds that a hue-and-saturation mask misses."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from floorpilot.config import load_config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.patterns.layout import CircleSize, PatternKind
+from floorpilot.vision.blobs import find_blobs
+from floorpilot.vision.group import Grouping, Ring
+from floorpilot.vision.mixture import InkLine, ink_line, mixture_mask
+from floorpilot.vision.partner import find_partners
+from floorpilot.vision.result import Blob
+from floorpilot.vision.segment import thresholds_from
+from floorpilot.vision.verify import complete_triples, third_circle
+
+CFG = load_config()
+CAMERA = CameraModel.from_config(CFG.camera)
+GREEN = np.array([70.0, 150.0, 35.0])  # BGR ink
+PAPER = np.array([150.0, 200.0, 205.0])  # a warm paper: its tint pulls a blend's hue
+
+
+def _blend(alpha: float, ink: np.ndarray = GREEN, paper: np.ndarray = PAPER) -> np.ndarray:
+    return np.round(alpha * ink + (1 - alpha) * paper).astype(np.uint8)
+
+
+colour = st.lists(st.integers(0, 255), min_size=3, max_size=3).map(np.array)
+
+
+@settings(max_examples=200, deadline=None)
+@given(ink=colour, paper=colour, alpha=st.floats(0.3, 1.0))
+def test_a_blend_of_paper_and_ink_is_in_the_mask_and_paper_is_not(ink, paper, alpha):
+    line = InkLine(paper.astype(np.float32), ink.astype(np.float32))
+    if line.contrast < 40:
+        return  # too little contrast for rounding to the byte to stay near the line
+    blends = np.stack([_blend(alpha, ink, paper), _blend(0.0, ink, paper)])[None]
+    inside, bare = mixture_mask(blends, line)[0]
+    assert inside
+    assert not bare
+
+
+def test_grey_and_other_inks_are_off_a_green_line():
+    line = InkLine(PAPER.astype(np.float32), GREEN.astype(np.float32))
+    grey = np.round(0.6 * PAPER).astype(np.uint8)  # a darker floor, of the paper's own tint
+    red = _blend(0.6, np.array([40.0, 35.0, 205.0]))
+    dark = np.array([5, 5, 5], np.uint8)  # darker than the ink itself by far
+    pixels = np.stack([grey, red, dark])[None]
+    assert not mixture_mask(pixels, line).any()
+
+
+def _draw(frame: np.ndarray, centre_m: tuple[float, float], radius_m: float, bgr) -> None:
+    t = np.linspace(0, math.tau, 64, endpoint=False)
+    rim = np.column_stack([centre_m[0] + radius_m * np.cos(t), centre_m[1] + radius_m * np.sin(t)])
+    uv = CAMERA.ground_to_pixel(rim).uv_px
+    cv2.fillPoly(frame, [np.round(uv).astype(np.int32)], [float(c) for c in bgr], cv2.LINE_AA)
+
+
+def _found(frame: np.ndarray, centre_m: tuple[float, float], size: CircleSize) -> Ring:
+    """The drawn circle at `centre_m` as segmentation measures it."""
+    mask = (np.linalg.norm(frame.astype(float) - GREEN, axis=2) < 60).astype(np.uint8) * 255
+    blobs, _ = find_blobs(mask, "green", t_min_area_px=10)
+    uv = CAMERA.ground_to_pixel([centre_m]).uv_px[0]
+    blob = min((c.blob for c in blobs), key=lambda b: math.dist(b.centroid_px, uv))
+    d = CFG.patterns.small_diameter_m if size is CircleSize.SMALL else CFG.patterns.large_diameter_m
+    return Ring(blob, centre_m, d / 2, size, 1.0)
+
+
+def _thresholds():
+    cols = CFG.patterns.colours
+    s = [0 if c.segment_by == "value" else 60 for c in cols.values()]
+    v = [40 if c.segment_by == "value" else 20 for c in cols.values()]
+    return thresholds_from(cols, s, v)
+
+
+def _far_path(small_alpha: float) -> tuple[np.ndarray, tuple[float, float], tuple[float, float]]:
+    """A path pattern 3.3 m away on warm paper, its small circle drawn as a blend."""
+    frame = np.full((480, 640, 3), PAPER.astype(np.uint8), np.uint8)
+    large, small = (3.3, 0.3), (3.55, 0.3)
+    _draw(frame, large, CFG.patterns.large_diameter_m / 2, GREEN)
+    _draw(frame, small, CFG.patterns.small_diameter_m / 2, _blend(small_alpha))
+    return frame, large, small
+
+
+def test_the_line_of_a_found_circle_is_its_ink_and_its_paper():
+    frame, large, _ = _far_path(1.0)
+    line = ink_line(frame, _found(frame, large, CircleSize.LARGE).blob)
+    assert line is not None
+    assert np.abs(line.paper_bgr - PAPER).max() <= 2
+    assert np.abs(line.ink_bgr - GREEN).max() <= 25  # the core of a 6-px-high sliver
+
+
+def test_no_line_where_the_circle_is_out_of_view_or_is_the_paper():
+    blob = Blob("green", 50.0, (-80.0, -80.0), (0, 0, 1, 1), (20.0, 4.0), 0.0, False)
+    frame = np.full((480, 640, 3), PAPER.astype(np.uint8), np.uint8)
+    assert ink_line(frame, blob) is None
+    on_paper = Blob("green", 50.0, (320.0, 240.0), (300, 238, 340, 242), (40.0, 4.0), 0.0, False)
+    assert ink_line(frame, on_paper) is None  # no ink: nothing to draw a line to
+
+
+def test_a_washed_out_far_small_circle_is_found_as_the_large_ones_partner():
+    frame, large, small = _far_path(0.45)
+    thr = _thresholds()
+    found = _found(frame, large, CircleSize.LARGE)
+    # the blend's saturation is under the threshold: the colour mask alone misses it
+    r_small = CFG.patterns.small_diameter_m / 2
+    assert third_circle(frame, thr, "green", small, r_small, CircleSize.SMALL, CAMERA) is None
+    (pair,) = find_partners([found], frame, thr, CFG.patterns, CAMERA, 0.2)
+    partner, same = pair
+    assert same is found
+    assert math.dist(partner.ground_m, small) < 0.03
+    assert partner.size is CircleSize.SMALL
+    # a grainy frame looks by the mix alone, and finds it the same
+    (again,) = find_partners([found], frame, thr, CFG.patterns, CAMERA, 0.2, by_colour=False)
+    assert again[0].blob.bbox_px == partner.blob.bbox_px
+
+
+def test_no_partner_on_bare_paper():
+    frame, large, _ = _far_path(0.0)  # the small circle is paper: not drawn at all
+    found = _found(frame, large, CircleSize.LARGE)
+    assert find_partners([found], frame, _thresholds(), CFG.patterns, CAMERA, 0.2) == []
+
+
+def test_a_far_homes_washed_out_third_circle_completes_it_from_its_range():
+    frame = np.full((480, 640, 3), PAPER.astype(np.uint8), np.uint8)
+    small, large, third = (2.95, 0.3), (3.2, 0.3), (3.45, 0.3)
+    r_small, r_large = CFG.patterns.small_diameter_m / 2, CFG.patterns.large_diameter_m / 2
+    _draw(frame, small, r_small, GREEN)
+    _draw(frame, large, r_large, GREEN)
+    _draw(frame, third, r_small, _blend(0.45))
+    rings = (_found(frame, small, CircleSize.SMALL), _found(frame, large, CircleSize.LARGE))
+    pair = Grouping(PatternKind.PATH, "green", rings, None, 0.8)
+    thr = _thresholds()
+    (kept,) = complete_triples([pair], frame, thr, CFG.patterns, CAMERA)
+    assert kept.kind is PatternKind.PATH  # by colour alone the third is not there
+    (near,) = complete_triples([pair], frame, thr, CFG.patterns, CAMERA, mixture_from_m=4.0)
+    assert near.kind is PatternKind.PATH  # nor by its mix, nearer than the range given
+    (home,) = complete_triples([pair], frame, thr, CFG.patterns, CAMERA, mixture_from_m=2.5)
+    assert home.kind is PatternKind.HOME
+    far = max(home.rings, key=lambda r: math.hypot(*r.ground_m))
+    assert math.dist(far.ground_m, third) < 0.04
