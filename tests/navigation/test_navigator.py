@@ -361,3 +361,21 @@ def test_a_partial_path_whose_third_circle_is_ahead_is_not_looked_at():
     m, robot = nav("paper"), Robot()  # and the paper's open loop never looks
     d = step(m, robot, frame(path((1.0, 0.0), heading_deg=-60, partial=True)))
     assert not any(isinstance(c, Pan) for c in d.commands)
+
+
+def test_the_places_looked_at_outbound_are_looked_at_again_for_home():
+    """A place checked for the Destination's third circle is checked again inbound, for
+    Home's: the goal, and so where its third circle would be, has changed."""
+    n, robot = nav(), Robot()
+    outbound = path((0.6, 0.0), heading_deg=-60, partial=True)  # destination's third at 51°
+    assert isinstance(step(n, robot, frame(outbound)).commands[0], Pan)
+    step(n, robot, frame(goal(PatternKind.DESTINATION, (0.9, 0.0))))  # camera back, align
+    robot.pose = Pose(0.0, 0.0, 0.0)  # scripted frames stay in the robot frame
+    assert step(n, robot, frame(goal(PatternKind.DESTINATION, (0.9, 0.0)))).arrival is (
+        PatternKind.DESTINATION
+    )
+    assert step(n, robot, EMPTY).travel is Travel.INBOUND
+    robot.pose, robot.pan = Pose(0.0, 0.0, 0.0), 0.0
+    inbound = path((0.6, 0.0), heading_deg=110, partial=True)  # home's third at 24.5°
+    d = step(n, robot, frame(inbound))
+    assert d.commands == (Pan(pytest.approx(math.atan2(0.235, 0.6 - 0.0855), abs=1e-3)),)

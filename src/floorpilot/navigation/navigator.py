@@ -401,6 +401,7 @@ class Navigator:
             self.state = NavState.AT_DESTINATION
             self._route_heading_rad = wrap_angle_rad(report.pose.heading_rad + math.pi)
             self._visited = []  # inbound passes the same path patterns again
+            self._third_checked = []  # ... and looks for Home's third circle, not this one's
             return self._decide(
                 self._moves(d),
                 f"destination at {d:.2f} m: drive onto its middle",
