@@ -73,11 +73,13 @@ def find_partners(
     spacing_tolerance: float,
     *,
     by_colour: bool = True,
+    mixture_within_m: float = math.inf,
 ) -> list[tuple[Ring, Ring]]:
     """(small, large) for each lone large ring (one colour, nearest first, at most
     `_MAX_SEARCHES`) whose small circle shows one spacing away: in `thr`'s (lenient) mask
-    (unless not `by_colour`), else among the pixels that mix the large circle's own ink
-    with its paper (`mixture.mixture_mask`), where a far sliver's washed-out colour shows."""
+    (unless not `by_colour`), else, for a large ring within `mixture_within_m`, among the
+    pixels that mix its own ink with its paper (`mixture.mixture_mask`), where a far
+    sliver's washed-out colour shows."""
     h, w = frame.shape[:2]
     sp, r_small = patterns.spacing_m, patterns.small_diameter_m / 2
     found: list[tuple[Ring, Ring]] = []
@@ -87,17 +89,14 @@ def find_partners(
             continue
         u0, v0, u1, v1 = box
         crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
-        inks = [colour_ink(thr, large.blob.colour)] if by_colour else []
-        line = ink_line(frame, large.blob)
-        if line is not None:
-            inks.append(functools.partial(mixture_mask, line=line))
-        for ink_of in inks:
-            small = _partner(
-                ink_of, crop, (u0, v0), large, frame, thr, camera, sp, spacing_tolerance, r_small
-            )
-            if small is not None:
-                found.append((small, large))
-                break
+        args = (crop, (u0, v0), large, frame, thr, camera, sp, spacing_tolerance, r_small)
+        small = _partner(colour_ink(thr, large.blob.colour), *args) if by_colour else None
+        if small is None and math.hypot(*large.ground_m) <= mixture_within_m:
+            line = ink_line(frame, large.blob)
+            if line is not None:
+                small = _partner(functools.partial(mixture_mask, line=line), *args)
+        if small is not None:
+            found.append((small, large))
     return found
 
 

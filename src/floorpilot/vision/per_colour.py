@@ -53,10 +53,6 @@ def colour_groupings(
     rings, rejected = _rings(cands, frame, thr, config, camera)
     g, rg = group_metric(rings, config.patterns, config.detector, camera)
     lone = _lone_large(rings, g, config, camera)
-    if thr.noisy:  # grainy: a small circle imaging under T pixels is lost in the speckle
-        t_min = config.detector.t_min_area_px
-        reach_m = images_to_m(config.patterns.small_diameter_m, camera, t_min)
-        lone = [r for r in lone if math.hypot(*r.ground_m) <= reach_m]
     if lone:
         g += _partnered(lone, g, frame, lenient(), config, camera, by_colour=not thr.noisy)
     known = [x for x in g if is_known_path(x, known_paths, config.patterns.spacing_m)]
@@ -167,8 +163,13 @@ def _partnered(
     a destination find the same small one, which is taken once (and a small circle that is
     already part of a grouping not at all). Not `by_colour` in a grainy frame: there, lone
     floor motifs found a "small circle" in the colour mask's speckle as often as lone large
-    circles found their own; only the ink's mix with the paper is looked for."""
+    circles found their own; only the ink's mix with the paper is looked for, and only
+    where a small circle images to T pixels or more."""
     taken = [r.ground_m for g in groupings for r in g.rings]
+    reach_m = math.inf
+    if not by_colour:  # and where a small circle images under T pixels, not even its mix
+        t_min = config.detector.t_min_area_px
+        reach_m = images_to_m(config.patterns.small_diameter_m, camera, t_min)
     reach = config.patterns.small_diameter_m / 2
     smalls: list[Ring] = []
     larges: list[Ring] = []
@@ -180,6 +181,7 @@ def _partnered(
         camera,
         config.detector.spacing_tolerance,
         by_colour=by_colour,
+        mixture_within_m=reach_m,
     )
     for small, large in pairs:
         if any(math.dist(small.ground_m, p) < reach for p in taken):
