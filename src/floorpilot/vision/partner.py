@@ -4,9 +4,10 @@ Far away, a path pattern's small circle images as a sliver about 20 × 2 px whos
 camera's blur and chroma noise wash out: it can fall under the saturation threshold or the
 minimum size T while its large circle, four times the area, is found. The small circle then
 lies one pattern spacing from the large one, in an unknown direction. `find_partners` looks
-for it in the colour's lenient mask round each lone large circle: each piece of ink whose
-floor position is one spacing away is checked like a missing third circle
-(`verify.third_circle`: ink filling the projected circle, clear surroundings).
+for it in the colour's lenient mask round each lone large circle, and where that finds none,
+among the pixels that blend the large circle's own ink with its paper (`mixture`): each
+piece of ink whose floor position is one spacing away is checked like a missing third
+circle (`verify.third_circle`: ink filling the projected circle, clear surroundings).
 """
 
 from __future__ import annotations

@@ -166,10 +166,10 @@ def _partnered(
     circles found their own; only the ink's mix with the paper is looked for, and only
     where a small circle images to T pixels or more."""
     taken = [r.ground_m for g in groupings for r in g.rings]
-    reach_m = math.inf
+    mixture_within_m = math.inf
     if not by_colour:  # and where a small circle images under T pixels, not even its mix
         t_min = config.detector.t_min_area_px
-        reach_m = images_to_m(config.patterns.small_diameter_m, camera, t_min)
+        mixture_within_m = images_to_m(config.patterns.small_diameter_m, camera, t_min)
     reach = config.patterns.small_diameter_m / 2
     smalls: list[Ring] = []
     larges: list[Ring] = []
@@ -181,7 +181,7 @@ def _partnered(
         camera,
         config.detector.spacing_tolerance,
         by_colour=by_colour,
-        mixture_within_m=reach_m,
+        mixture_within_m=mixture_within_m,
     )
     for small, large in pairs:
         if any(math.dist(small.ground_m, p) < reach for p in taken):

@@ -6,8 +6,9 @@ under the minimum size T or below the saturation threshold while its two neighbo
 found, and the pair then reads as a path pattern. Where the line of such a pair continues
 inside the image, the third circle's place is known exactly: one spacing beyond the large
 circle (home: small, large, small) or beyond the small one (destination: large, small,
-large). `complete_triples` looks there, in the colour's own lenient mask, for ink filling
-the projected circle and not its surroundings, and turns the pair into the whole pattern.
+large). `complete_triples` looks there, in the colour's own lenient mask (far away, also
+among the pixels that blend the pair's ink with its paper: `mixture`), for ink filling the
+projected circle and not its surroundings, and turns the pair into the whole pattern.
 """
 
 from __future__ import annotations
