@@ -408,7 +408,7 @@ def goals(
         out.append(
             (
                 f"recall, {lc}: ≥ {goal:g} %",
-                f"{fmt(total.recall, 1)} % ({per})",
+                f"{fmt(total.recall, 2)} % ({per})",  # two places: 98.96 is not 99
                 total.recall >= goal,
             )
         )
@@ -419,7 +419,7 @@ def goals(
             out.append(
                 (
                     f"precision, {lc}: ≥ {PRECISION_GOAL:g} %",
-                    f"{fmt(total.precision, 1)} % ({per})",
+                    f"{fmt(total.precision, 2)} % ({per})",
                     total.precision >= PRECISION_GOAL,
                 )
             )
