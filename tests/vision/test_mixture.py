@@ -15,7 +15,7 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import find_blobs
 from floorpilot.vision.group import Grouping, Ring
-from floorpilot.vision.mixture import InkLine, ink_line, mixture_mask
+from floorpilot.vision.mixture import InkLine, ink_line, mixture_mask, remix
 from floorpilot.vision.partner import find_partners
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import thresholds_from
@@ -145,3 +145,55 @@ def test_a_far_homes_washed_out_third_circle_completes_it_from_its_range():
     assert home.kind is PatternKind.HOME
     far = max(home.rings, key=lambda r: math.hypot(*r.ground_m))
     assert math.dist(far.ground_m, third) < 0.04
+
+
+def _grainy_ellipse(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A green ellipse on paper beside a dark floor, the ink's pixels half washed out by
+    chroma noise (as at full gain in the dark): the frame, and the mask of the ink pixels a
+    saturation threshold keeps (one in two at random, one in seven at the blotched end)."""
+    rng = np.random.default_rng(seed)
+    frame = np.full((120, 200, 3), PAPER.astype(np.uint8), np.uint8)
+    frame[:20] = (40, 45, 55)  # the floor beyond the sheet's edge: dark, of little colour
+    ink = np.zeros((120, 200), np.uint8)
+    cv2.ellipse(ink, (100, 60), (60, 18), 0, 0, 360, 1, -1)
+    frame[ink > 0] = GREEN.astype(np.uint8)
+    noisy = frame.astype(np.float32) + rng.normal(0, 6, frame.shape)
+    frame = np.clip(noisy, 0, 255).astype(np.uint8)
+    keep = np.where(np.arange(200) < 70, 0.15, 0.5)  # a chroma blotch thins the left end
+    kept = ((ink > 0) & (rng.random(ink.shape) < keep)).astype(np.uint8) * 255
+    return frame, kept
+
+
+def test_a_grainy_frames_half_segmented_circle_is_remixed_whole():
+    frame, kept = _grainy_ellipse(3)
+    blobs, _ = find_blobs(
+        cv2.morphologyEx(kept, cv2.MORPH_CLOSE, np.ones((3, 3))), "green", t_min_area_px=30
+    )
+    part = max(blobs, key=lambda c: c.blob.area_px)
+    again = remix(part, frame, (200, 120))
+    assert again is not None
+    u0, v0, u1, v1 = again.blob.bbox_px
+    assert abs(u0 - 40) <= 3 and abs(u1 - 160) <= 3  # the blotched end filled in
+    assert abs(v0 - 42) <= 2 and abs(v1 - 78) <= 2  # and none of the floor above it
+    assert part.blob.axes_px[0] < 110  # the blotch had cut the blob short ...
+    major, minor = again.blob.axes_px  # ... the ink's blend with the paper gives it back
+    assert abs(major - 121) < 4 and abs(minor - 37) < 3
+    assert again.blob.area_px > part.blob.area_px
+
+
+def test_nothing_to_remix_without_ink_or_beyond_a_whole_blob():
+    frame, kept = _grainy_ellipse(4)
+    blank = np.full_like(frame, PAPER.astype(np.uint8))
+    blobs, _ = find_blobs(kept, "green", t_min_area_px=5)
+    part = max(blobs, key=lambda c: c.blob.area_px)
+    assert remix(part, blank, (200, 120)) is None  # paper only: no line to blend along
+    whole, _ = find_blobs(
+        (np.linalg.norm(frame.astype(float) - GREEN, axis=2) < 40).astype(np.uint8) * 255,
+        "green",
+        t_min_area_px=30,
+    )
+    solid = max(whole, key=lambda c: c.blob.area_px)
+    filled = cv2.morphologyEx(solid.mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    assert filled.sum() > 0.9 * solid.mask.size * math.pi / 4  # already the whole ellipse
+    again = remix(solid, frame, (200, 120))
+    assert again is None or again.blob.area_px <= 1.1 * filled.sum()

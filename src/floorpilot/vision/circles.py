@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,7 @@ __all__ = [
     "lateral_radius_m",
     "lateral_size_class",
     "reclosed",
+    "retested",
     "ring_from_fit",
     "rings_of",
     "size_class",
@@ -233,13 +235,32 @@ def reclosed(
     size: tuple[int, int],
 ) -> list[Ring | BlobRejection]:
     """A noisy frame's non-elliptical blobs tested again after a closing sized to each."""
+    return retested(cands, rings, camera, config, lambda c: reclose(c, size))
+
+
+def retested(
+    cands: list[BlobCandidate],
+    rings: list[Ring | BlobRejection],
+    camera: CameraModel,
+    config: Config,
+    redo: Callable[[BlobCandidate], BlobCandidate | None],
+    most: int | None = None,
+) -> list[Ring | BlobRejection]:
+    """A noisy frame's whole non-elliptical blobs tested again as `redo` segments each anew
+    (None: as they were); with `most`, only that many of them, the largest first."""
     out = list(rings)
-    for i, (c, ring) in enumerate(zip(cands, rings, strict=True)):
-        if ring is not BlobRejection.NOT_ELLIPSE or c.blob.touches_edge:
-            continue
-        closed = reclose(c, size)
-        if closed is not None:
-            again = rings_of([closed], camera, config, noisy=True)[0]
+    failed = [
+        i
+        for i, (c, ring) in enumerate(zip(cands, rings, strict=True))
+        if ring is BlobRejection.NOT_ELLIPSE and not c.blob.touches_edge
+    ]
+    if most is not None:
+        failed = sorted(failed, key=lambda i: -cands[i].blob.area_px)[:most]
+    for i in sorted(failed):
+        c = cands[i]
+        again_c = redo(c)
+        if again_c is not None:
+            again = rings_of([again_c], camera, config, noisy=True)[0]
             if isinstance(again, Ring):
                 out[i] = again
     return out

@@ -21,9 +21,10 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from floorpilot.vision.blobs import BlobCandidate, components, measure_component
 from floorpilot.vision.result import Blob
 
-__all__ = ["InkLine", "ink_line", "mixture_mask"]
+__all__ = ["InkLine", "ink_line", "mixture_mask", "remix"]
 
 Image = NDArray[Any]
 _CORE = (0.0, 0.25, 0.5)  # ink samples: the centroid and ellipses at these fractions of the axes
@@ -31,6 +32,8 @@ _CORE_ANGLES = 8
 _PAPER_PX = (2.0, 3.0, 4.0, 5.0)  # paper samples: this far past each end of the major axis
 _PAPER_ACROSS = (-0.3, 0.0, 0.3)  # ... and off the axis by these fractions of the minor one
 _LEAST_CONTRAST = 20.0  # least ink-to-paper distance (DN) for the line to mean anything
+_REMIX_PAD_PX = 4  # `remix`: the paper ring this far beyond a blob's bounding box
+_REMIX_LEAST = 0.4  # ... and its ink at least this far from paper to ink
 
 
 @dataclass(frozen=True)
@@ -128,3 +131,60 @@ def mixture_mask(
     reach = alpha * np.float32(spread * line.contrast)
     off2 = off_a * off_a + off_b * off_b
     return np.asarray((alpha >= least) & (alpha <= 1.5) & (off2 <= reach * reach))
+
+
+def remix(
+    cand: BlobCandidate, frame: Image, image_size_px: tuple[int, int]
+) -> BlobCandidate | None:
+    """A grainy frame's blob segmented again by its own ink's blend with the paper round it:
+    the ink is the median colour of its pixels, the paper that of the brighter half of a
+    ring of pixels `_REMIX_PAD_PX` beyond its bounding box; the part of the mixture mask
+    (at least `_REMIX_LEAST` of the way to the ink) that overlaps the blob most, re-measured.
+    None when it is no larger than the blob or the two colours hardly differ. At high gain
+    chroma noise and blotches push half an ink's pixels under the saturation threshold, while
+    the ink stays plainly darker and of its colour against the paper."""
+    u0, v0, u1, v1 = cand.blob.bbox_px
+    w, h = image_size_px
+    pad = max(_REMIX_PAD_PX, int(cand.blob.axes_px[1] / 2))
+    wu0, wv0, wu1, wv1 = (
+        max(0, u0 - pad),
+        max(0, v0 - pad),
+        min(w - 1, u1 + pad),
+        min(h - 1, v1 + pad),
+    )
+    window = np.ascontiguousarray(frame[wv0 : wv1 + 1, wu0 : wu1 + 1])
+    inside = np.zeros(window.shape[:2], np.uint8)
+    mask = cand.mask.astype(bool)
+    inside[v0 - wv0 : v1 - wv0 + 1, u0 - wu0 : u1 - wu0 + 1][mask] = 1
+    ring = np.ones_like(inside)
+    ring[max(0, v0 - wv0 - 1) : v1 - wv0 + 2, max(0, u0 - wu0 - 1) : u1 - wu0 + 2] = 0
+    around = window[ring > 0]
+    if len(around) < 16 or not mask.any():
+        return None
+    grey = around.astype(np.float32) @ np.array([0.114, 0.587, 0.299], np.float32)
+    paper = around[grey >= np.median(grey)]
+    line = InkLine(
+        np.median(paper, axis=0).astype(np.float32),
+        np.median(window[inside > 0], axis=0).astype(np.float32),
+    )
+    if line.contrast < _LEAST_CONTRAST:
+        return None
+    # only near the blob: its convex hull a few pixels wider (the floor beyond a sheet's
+    # edge is dark too, and at high gain of little colour)
+    hull = cv2.convexHull(np.round(cand.contour_px - (wu0, wv0)).astype(np.int32))
+    hull_mask = np.zeros_like(inside)
+    cv2.fillConvexPoly(hull_mask, hull, 1)
+    grow = 2 * max(1, round(cand.blob.axes_px[1] / 8)) + 1
+    near: Image = cv2.dilate(hull_mask, np.ones((grow, grow), np.uint8))
+    mixed = mixture_mask(window, line, least=_REMIX_LEAST).astype(np.uint8) & near
+    n, labels, stats, _ = components(mixed)
+    if n < 2:
+        return None
+    overlap = np.bincount(labels[inside > 0], minlength=n)
+    overlap[0] = 0
+    best = int(np.argmax(overlap))
+    if best == 0 or stats[best, 4] <= cand.blob.area_px:
+        return None
+    x, y, bw, bh = (int(v) for v in stats[best, :4])
+    part = np.ascontiguousarray((labels[y : y + bh, x : x + bw] == best).astype(np.uint8))
+    return measure_component(part, stats[best], cand.blob.colour, (wu0, wv0), image_size_px)

@@ -11,6 +11,7 @@ paper round a circle (`verify.paper_share`).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -22,8 +23,9 @@ from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import BlobCandidate
-from floorpilot.vision.circles import expected_width_px, reclosed, rings_of
+from floorpilot.vision.circles import expected_width_px, reclosed, retested, rings_of
 from floorpilot.vision.group import Grouping, Ring, group_metric, images_to_m
+from floorpilot.vision.mixture import remix
 from floorpilot.vision.partner import find_partners
 from floorpilot.vision.result import BlobRejection, GroupRejection, RejectedBlob, RejectedGroup
 from floorpilot.vision.segment import Thresholds
@@ -90,6 +92,11 @@ def _rings(
     tested = rings_of(unique, camera, config, noisy=thr.noisy)
     if thr.noisy:
         tested = reclosed(unique, tested, camera, config, (w, h))
+    # a hue colour only: to one segmented by darkness (black) a dark ink of any hue blends
+    # with the paper just as well
+    if thr.noisy and unique and _by_hue(unique[0].blob.colour, config):
+        remixed = functools.partial(remix, frame=frame, image_size_px=(w, h))
+        tested = retested(unique, tested, camera, config, remixed, most=_MAX_REMIXES)
     merged: list[BlobCandidate] = []
     for c, ring in zip(unique, tested, strict=True):
         if isinstance(ring, Ring):
@@ -120,7 +127,12 @@ def _rings(
     return rings, rejected
 
 
+_MAX_REMIXES = 4  # a grainy frame's non-elliptical blobs segmented again, per colour, largest first
 _PARTNER_AREA_T = 4.0  # partners are sought where a small circle images under 4 T pixels
+
+
+def _by_hue(colour: str, config: Config) -> bool:
+    return config.patterns.colours[colour].segment_by == "hue"
 
 
 def _partner_range_m(config: Config, camera: CameraModel) -> float:
