@@ -8,6 +8,9 @@ of the way along it. A found circle of the same pattern shows both colours as th
 camera sees them (white balance, exposure and all): the ink in its core, the paper beside it.
 `mixture_mask` keeps the pixels near that line, at least `least` of the way to the ink; a
 floor's grey or a differently coloured mark sits off the line and stays out.
+
+`remix` uses the same line for a blob that high camera gain broke up: its own pixels give
+the ink, a ring just beyond it the paper, and the mask gives the whole circle back.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ _CORE_ANGLES = 8
 _PAPER_PX = (2.0, 3.0, 4.0, 5.0)  # paper samples: this far past each end of the major axis
 _PAPER_ACROSS = (-0.3, 0.0, 0.3)  # ... and off the axis by these fractions of the minor one
 _LEAST_CONTRAST = 20.0  # least ink-to-paper distance (DN) for the line to mean anything
-_REMIX_PAD_PX = 4  # `remix`: the paper ring this far beyond a blob's bounding box
+_REMIX_PAD_PX = 4  # `remix`: the paper ring at least this far beyond a blob's bounding box
 _REMIX_LEAST = 0.4  # ... and its ink at least this far from paper to ink
 
 
@@ -137,9 +140,10 @@ def remix(
     cand: BlobCandidate, frame: Image, image_size_px: tuple[int, int]
 ) -> BlobCandidate | None:
     """A grainy frame's blob segmented again by its own ink's blend with the paper round it:
-    the ink is the median colour of its pixels, the paper that of the brighter half of a
-    ring of pixels `_REMIX_PAD_PX` beyond its bounding box; the part of the mixture mask
-    (at least `_REMIX_LEAST` of the way to the ink) that overlaps the blob most, re-measured.
+    the ink is the median colour of its pixels, the paper that of the brighter half of the
+    pixels round its bounding box, out to `_REMIX_PAD_PX` or half its minor axis beyond it;
+    then, within its convex hull a few pixels wider, the part of the mixture mask (at least
+    `_REMIX_LEAST` of the way to the ink) that overlaps the blob most, re-measured.
     None when it is no larger than the blob or the two colours hardly differ. At high gain
     chroma noise and blotches push half an ink's pixels under the saturation threshold, while
     the ink stays plainly darker and of its colour against the paper."""
