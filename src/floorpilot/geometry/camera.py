@@ -74,6 +74,10 @@ class PixelPoints:
         return np.asarray(self.status == ProjectionStatus.OK, dtype=np.bool_)
 
 
+_OK = np.int8(ProjectionStatus.OK)
+_OUTSIDE = np.int8(ProjectionStatus.OUTSIDE_IMAGE)
+
+
 def as_points(points: ArrayLike, name: str = "points") -> FloatArray:
     """Coerce to a float (N, 2) array; a single (2,) point becomes (1, 2)."""
     arr = np.asarray(points, dtype=np.float64)
@@ -233,7 +237,7 @@ class CameraModel:
         outside = ~self.in_image(uv)
         if distorted:  # beyond the lens model's reach distortion folds back
             outside |= (x * x + y * y) > self._max_valid_radius2
-        status = outside.astype(np.int8)  # OK 0, OUTSIDE_IMAGE 1
+        status = np.where(outside, _OUTSIDE, _OK)
         if any_behind:
             status[behind] = ProjectionStatus.BEHIND_CAMERA
             uv[behind] = np.nan
@@ -255,7 +259,7 @@ class CameraModel:
             with np.errstate(divide="ignore", invalid="ignore"):
                 scale = np.where(hits, self.height_m / down, np.nan)
         xy = rays[:, :2] * scale[:, None]
-        status = (~self.in_image(uv)).astype(np.int8)  # OK 0, OUTSIDE_IMAGE 1
+        status = np.where(self.in_image(uv), _OK, _OUTSIDE)
         all_converged = bool(converged.all())
         if not all_converged:
             status[~converged] = ProjectionStatus.UNDISTORT_FAILED
