@@ -173,11 +173,14 @@ def test_a_grainy_frames_half_segmented_circle_is_remixed_whole():
     again = remix(part, frame, (200, 120))
     assert again is not None
     u0, v0, u1, v1 = again.blob.bbox_px
-    assert abs(u0 - 40) <= 3 and abs(u1 - 160) <= 3  # the blotched end filled in
-    assert abs(v0 - 42) <= 2 and abs(v1 - 78) <= 2  # and none of the floor above it
+    assert abs(u0 - 40) <= 3  # the blotched end filled in
+    assert abs(u1 - 160) <= 3
+    assert abs(v0 - 42) <= 2  # and none of the floor above it
+    assert abs(v1 - 78) <= 2
     assert part.blob.axes_px[0] < 110  # the blotch had cut the blob short ...
     major, minor = again.blob.axes_px  # ... the ink's blend with the paper gives it back
-    assert abs(major - 121) < 4 and abs(minor - 37) < 3
+    assert abs(major - 121) < 4
+    assert abs(minor - 37) < 3
     assert again.blob.area_px > part.blob.area_px
 
 
