@@ -24,6 +24,7 @@ __all__ = [
     "camera_info",
     "circle_image",
     "floor_footprint_m",
+    "floor_rim_m",
     "paper_model_error",
     "paper_model_error_markdown",
     "recommended_legs",
@@ -82,6 +83,13 @@ def _unit_rim(rim_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]
     return cos_t, sin_t
 
 
+def floor_rim_m(x_m: float, y_m: float, radius_m: float, n: int) -> NDArray[np.float64]:
+    """`n` points, (n, 2), evenly round the floor circle of `radius_m` about (x_m, y_m),
+    counter-clockwise from +x."""
+    cos_t, sin_t = _unit_rim(n)
+    return np.column_stack([x_m + radius_m * cos_t, y_m + radius_m * sin_t])
+
+
 def circle_image(
     camera: CameraModel,
     forward_m: float,
@@ -92,12 +100,9 @@ def circle_image(
 ) -> CircleImage:
     """Image of a circle of `diameter_m` centred at (forward_m, lateral_m) on the floor,
     from `rim_points` projected rim points (32 give the area within 1 %)."""
-    cos_t, sin_t = _unit_rim(rim_points)
-    r = diameter_m / 2
     # the same arithmetic, in the same order, as ever: sites generated from these ranges
     # (route legs) stay bit for bit what they were
-    rim = np.column_stack([forward_m + r * cos_t, lateral_m + r * sin_t])
-    px = camera.ground_to_pixel(rim)
+    px = camera.ground_to_pixel(floor_rim_m(forward_m, lateral_m, diameter_m / 2, rim_points))
     uv = px.uv_px
     if not np.all(np.isfinite(uv)):
         return CircleImage(forward_m, diameter_m, 0.0, 0.0, 0.0, False)

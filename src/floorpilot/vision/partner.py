@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from floorpilot.config import PatternsConfig
 from floorpilot.geometry.camera import CameraModel
+from floorpilot.geometry.coverage import floor_rim_m
 from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.group import Ring
 from floorpilot.vision.mixture import ink_line, mixture_mask
@@ -41,9 +42,7 @@ def _window(
     centre_m: tuple[float, float], reach_m: float, camera: CameraModel, size: tuple[int, int]
 ) -> tuple[int, int, int, int] | None:
     """Pixel box round the floor circle of `reach_m` about `centre_m` (None: not in view)."""
-    t = np.linspace(0.0, math.tau, 24, endpoint=False)
-    rim = np.column_stack([centre_m[0] + reach_m * np.cos(t), centre_m[1] + reach_m * np.sin(t)])
-    px = camera.ground_to_pixel(rim)
+    px = camera.ground_to_pixel(floor_rim_m(*centre_m, reach_m, 24))
     uv = px.uv_px[px.valid]
     if len(uv) < 3:
         return None

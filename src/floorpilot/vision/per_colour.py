@@ -68,7 +68,7 @@ def colour_groupings(
             camera,
             config.detector.min_score,
             paper=(thr.median_v, config.detector.paper_min),
-            mixture_from_m=_partner_range_m(config, camera),
+            mixture_from_m=_small_circle_range_m(config, camera, _PARTNER_AREA_T),
         )
     g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min)
     rg += unprinted
@@ -135,11 +135,10 @@ def _by_hue(colour: str, config: Config) -> bool:
     return config.patterns.colours[colour].segment_by == "hue"
 
 
-def _partner_range_m(config: Config, camera: CameraModel) -> float:
-    """The range beyond which a small circle images under `_PARTNER_AREA_T` × T pixels."""
-    return images_to_m(
-        config.patterns.small_diameter_m, camera, _PARTNER_AREA_T * config.detector.t_min_area_px
-    )
+def _small_circle_range_m(config: Config, camera: CameraModel, times_t: float) -> float:
+    """The range beyond which a small circle images under `times_t` × T pixels."""
+    t_px = times_t * config.detector.t_min_area_px
+    return images_to_m(config.patterns.small_diameter_m, camera, t_px)
 
 
 def _lone_large(
@@ -149,7 +148,7 @@ def _lone_large(
     missed (it would image under `_PARTNER_AREA_T` × T pixels; nearer, segmentation finds
     it, and nearly every partner found was beyond 3 m)."""
     used = {id(r) for g in groupings for r in g.rings}
-    least_m = _partner_range_m(config, camera)
+    least_m = _small_circle_range_m(config, camera, _PARTNER_AREA_T)
     return [
         r
         for r in rings
@@ -180,8 +179,7 @@ def _partnered(
     taken = [r.ground_m for g in groupings for r in g.rings]
     mixture_within_m = math.inf
     if not by_colour:  # and where a small circle images under T pixels, not even its mix
-        t_min = config.detector.t_min_area_px
-        mixture_within_m = images_to_m(config.patterns.small_diameter_m, camera, t_min)
+        mixture_within_m = _small_circle_range_m(config, camera, 1.0)
     reach = config.patterns.small_diameter_m / 2
     smalls: list[Ring] = []
     larges: list[Ring] = []

@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from floorpilot.config import PatternsConfig
 from floorpilot.geometry.camera import CameraModel
+from floorpilot.geometry.coverage import floor_rim_m
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import moment_ellipse, touches_border
 from floorpilot.vision.group import Grouping, Ring
@@ -69,11 +70,7 @@ def third_circle(
 ) -> Ring | None:
     """The circle of `colour` expected at `centre_m` (robot frame) if the frame shows one.
     `ink_of(crop)`: which pixels of a BGR crop are ink (default: `thr`'s mask of `colour`)."""
-    t = np.linspace(0.0, math.tau, _RIM_POINTS, endpoint=False)
-    rim_m = np.column_stack(
-        [centre_m[0] + radius_m * np.cos(t), centre_m[1] + radius_m * np.sin(t)]
-    )
-    px = camera.ground_to_pixel(rim_m)
+    px = camera.ground_to_pixel(floor_rim_m(*centre_m, radius_m, _RIM_POINTS))
     if not np.all(px.valid):
         return None  # not wholly in view: nothing to check
     uv = px.uv_px
