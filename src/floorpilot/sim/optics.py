@@ -144,6 +144,14 @@ class PhotometricSensor:
             name: np.empty(strip, np.int16) for name in ("albedo", "out", "mixed", "sigma", "noise")
         }
         self._strips["clean"] = np.empty(strip, np.uint8)
+        # the strips: each one's rows and its row count (the last one shorter)
+        self._row_strips = [
+            (
+                slice(r0, min(r0 + self._STRIP_ROWS, height_px)),
+                min(self._STRIP_ROWS, height_px - r0),
+            )
+            for r0 in range(0, height_px, self._STRIP_ROWS)
+        ]
         # the chroma suppression's mix: keep · I + (1 − keep) · (each row the BGR luma weights)
         luma = np.array([0.114, 0.587, 0.299], np.float32)
         self._identity = np.eye(3)
@@ -210,9 +218,7 @@ class PhotometricSensor:
         noise_scale = self._ONE / (self._Z_ONE * sigma_one)
         frame = np.empty((self.height_px, self.width_px, 3), np.uint8)
         s = self._strips
-        for r0 in range(0, self.height_px, self._STRIP_ROWS):
-            rows = slice(r0, min(r0 + self._STRIP_ROWS, self.height_px))
-            n = rows.stop - r0
+        for rows, n in self._row_strips:
             if blurred:
                 out_rows = out[rows]
             else:
@@ -254,9 +260,7 @@ class PhotometricSensor:
         "out" buffer."""
         out = self._buffers["out"]
         s = self._strips
-        for r0 in range(0, self.height_px, self._STRIP_ROWS):
-            rows = slice(r0, min(r0 + self._STRIP_ROWS, self.height_px))
-            n = rows.stop - r0
+        for rows, n in self._row_strips:
             self._exposed_rows(sqrt_albedo[rows], gain[rows], scale, s["albedo"][:n], out[rows])
         return out
 
