@@ -132,7 +132,7 @@ def test_dedupe_keeps_the_first_of_blobs_within_a_pixel(points):
     from floorpilot.vision.result import Blob
 
     cands = [
-        BlobCandidate(Blob("red", 10.0, p, (0, 0, 1, 1), (2.0, 1.0), 0.0, False), None, None)  # type: ignore[arg-type]
+        BlobCandidate(Blob("red", 10.0, p, (0, 0, 1, 1), (2.0, 1.0), 0.0, False), None)  # type: ignore[arg-type]
         for p in points
     ]
     expected: list[tuple[float, float]] = []  # the plain quadratic rule

@@ -8,6 +8,7 @@ circles cut by the image edge.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -37,12 +38,18 @@ Image = NDArray[Any]
 
 @dataclass(frozen=True)
 class BlobCandidate:
-    """A blob with what later stages need beyond its measures: its outer contour (N, 2),
-    full-image pixels, and its filled mask over its bounding box."""
+    """A blob with what later stages need beyond its measures: its filled mask over its
+    bounding box, and its outer contour (N, 2) in full-image pixels, traced from the mask
+    when first asked for (most clutter is rejected on its moments alone)."""
 
     blob: Blob
-    contour_px: NDArray[np.float64]
     mask: Image
+
+    @functools.cached_property
+    def contour_px(self) -> NDArray[np.float64]:
+        contours, _ = cv2.findContours(self.mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        outline = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+        return outline + np.array(self.blob.bbox_px[:2], np.float64)
 
 
 def touches_border(bbox_px: tuple[int, int, int, int], size_px: tuple[int, int]) -> bool:
@@ -126,7 +133,7 @@ def components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.f
     """8-connected components of `mask`: count (background included), labels, stats rows
     and centroids."""
     n, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
-        mask, 8, cv2.CV_32S, cv2.CCL_GRANA
+        mask, 8, cv2.CV_32S, cv2.CCL_BBDT
     )
     return int(n), labels, np.asarray(stats, np.int32), np.asarray(centroids, np.float64)
 
@@ -138,18 +145,15 @@ def measure_component(
     offset: tuple[int, int],
     size: tuple[int, int],
 ) -> BlobCandidate:
-    """Moments, ellipse and outer contour of one component given as a 0/1 crop."""
+    """Moments and ellipse of one component given as a 0/1 crop (its contour on demand)."""
     x, y, w, h = (int(v) for v in stats_row[:4])
     ou, ov = offset
     bbox = (x + ou, y + ov, x + ou + w - 1, y + ov + h - 1)
     edge = touches_border(bbox, size)
     m = cv2.moments(comp, binaryImage=True)
     (cu, cv), axes, angle = moment_ellipse(m)
-    contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    outline = max(contours, key=len).reshape(-1, 2).astype(np.float64)
-    contour = outline + np.array([x + ou, y + ov], np.float64)
     blob = Blob(colour, float(m["m00"]), (cu + x + ou, cv + y + ov), bbox, axes, angle, edge)
-    return BlobCandidate(blob, contour, comp)
+    return BlobCandidate(blob, comp)
 
 
 def _near_misses(

@@ -26,6 +26,7 @@ from floorpilot.vision.segment import (
     colour_mask,
     image_noise,
     label_image,
+    subsampled,
     thresholds_from,
     to_hsv,
 )
@@ -56,7 +57,7 @@ def coarse_boxes(
     hsv = to_hsv(small)
     grain = image_noise(hsv[..., 2])
     thr = adaptive_thresholds(
-        hsv[::2, ::2],
+        subsampled(hsv, 2),
         config.patterns.colours,
         noise_v=grain,
         s_max=config.detector.adaptive_s_max,
@@ -73,7 +74,7 @@ def coarse_boxes(
             continue  # no component could be large enough
         bx, by, bw, bh = cv2.boundingRect(mask)  # label only where this colour is
         n, _, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
-            mask[by : by + bh, bx : bx + bw], 8, cv2.CV_32S, cv2.CCL_GRANA
+            mask[by : by + bh, bx : bx + bw], 8, cv2.CV_32S, cv2.CCL_BBDT
         )
         stats[:, 0] += bx
         stats[:, 1] += by

@@ -25,6 +25,7 @@ from floorpilot.config import PatternsConfig
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.coverage import floor_rim_m
 from floorpilot.patterns.layout import CircleSize
+from floorpilot.vision.blobs import components
 from floorpilot.vision.group import Ring
 from floorpilot.vision.mixture import ink_line, mixture_mask
 from floorpilot.vision.segment import Thresholds
@@ -116,7 +117,7 @@ def _partner(
     `offset`: a piece one spacing away that `verify.third_circle` confirms, whole."""
     ink = ink_of(crop).astype(np.uint8)
     _erase(ink, large, offset)  # a small circle along the view touches it there
-    n, _, stats, centroids = cv2.connectedComponentsWithStats(ink, connectivity=8)
+    n, _, stats, centroids = components(ink)
     pieces = [i for i in range(1, n) if stats[i, 4] >= _MIN_PIECE_PX]
     if not pieces:
         return None

@@ -18,7 +18,6 @@ from dataclasses import replace
 from typing import Any
 
 import cv2
-import numpy as np
 from numpy.typing import NDArray
 
 from floorpilot.config import CameraConfig, Config
@@ -44,6 +43,7 @@ from floorpilot.vision.segment import (
     colour_mask,
     label_image,
     paper_thresholds,
+    subsampled,
     to_hsv,
 )
 from floorpilot.vision.tracking import KnownPaths, detect_tracked
@@ -160,7 +160,7 @@ def _detect_floorpilot(
     if boxes is None:
         boxes, thr = coarse_boxes(frame, config, camera)
     elif thr is None:
-        sample = np.ascontiguousarray(frame[::4, ::4])
+        sample = subsampled(frame, 4)
         thr = adaptive_thresholds(
             to_hsv(sample), config.patterns.colours, s_max=config.detector.adaptive_s_max
         )
