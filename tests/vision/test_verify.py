@@ -174,3 +174,27 @@ def test_a_third_circle_without_paper_round_it_is_a_floor_motif():
         [pair], sheet, _thresholds(), CFG.patterns, CAMERA, paper=(median_v, 0.02)
     )
     assert done.kind is PatternKind.HOME
+
+
+def test_a_triple_with_a_circle_off_the_sheet_is_no_home():
+    """A path pattern on its sheet along the view, and a tile's motif disc of the small size
+    one spacing to each side of its large circle, across the view, on the bare floor: in
+    line and at the spacing, the three would make a home that beats the pair. The discs show
+    none of the paper round the large circle, so they are not on its sheet."""
+    from floorpilot.vision import detect
+    from floorpilot.vision.result import GroupRejection
+
+    beige = (120, 170, 200)
+    frame = _path_scene(beige, paper=True)  # small at 1.1 m, large at 1.35 m, on A3 paper
+    for side in (-0.25, 0.25):
+        _draw(frame, (1.35, side), 0.05, RED)
+    found = detect(frame, CFG)
+    assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
+    small = found.patterns[0].circles[0]
+    assert small.size is CircleSize.SMALL
+    assert math.dist(small.ground_m, (1.1, 0.0)) < 0.05  # the pattern's own small circle
+    assert GroupRejection.OFF_SHEET in {r.reason for r in found.rejected_groups}
+    unjudged = CFG.model_copy(
+        update={"detector": CFG.detector.model_copy(update={"paper_min": 0.0})}
+    )
+    assert [p.kind for p in detect(frame, unjudged).patterns] == [PatternKind.HOME]

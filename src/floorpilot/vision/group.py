@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +32,7 @@ from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.result import Blob, GroupRejection, RejectedGroup
 
-__all__ = ["Grouping", "Ring", "group_metric", "group_paper"]
+__all__ = ["Grouping", "PaperShares", "Ring", "group_metric", "group_paper"]
 
 
 @dataclass(frozen=True)
@@ -110,10 +111,33 @@ def images_to_m(diameter_m: float, camera: CameraModel, area_px: float) -> float
     )
 
 
+# the share of paper round each of some rings (None: not enough of it in view), e.g.
+# `verify.ring_paper_shares` bound to a frame
+PaperShares = Callable[[Sequence[Ring]], list[float | None]]
+_OFF_SHEET = 0.1  # a circle with under this share of paper round it, in a triple ...
+_ON_SHEET = 0.5  # ... with a circle showing this much, is not on that pattern's sheet
+
+
+def _off_sheet(shares: list[float | None]) -> bool:
+    """Whether one circle of a triple shows (almost) none of the paper another one shows
+    plenty of. A pattern's circles are printed on one sheet: a tile's motif disc on each side
+    of a path pattern's large circle, across the view, made a "home" that beat the true pair
+    (all seven such false homes in the accuracy sets, and none of 810 true triples, had one
+    circle under 0.1 beside one over 0.5; pairs are not judged so, as a far small circle's
+    ring lies within its blur)."""
+    seen = [s for s in shares if s is not None]
+    return bool(seen) and min(seen) < _OFF_SHEET and max(seen) >= _ON_SHEET
+
+
 def group_metric(
-    rings: list[Ring], patterns: PatternsConfig, detector: DetectorConfig, camera: CameraModel
+    rings: list[Ring],
+    patterns: PatternsConfig,
+    detector: DetectorConfig,
+    camera: CameraModel,
+    paper_of: PaperShares | None = None,
 ) -> tuple[list[Grouping], list[RejectedGroup]]:
-    """Metric grouping of one colour's rings (all of `rings` share a colour)."""
+    """Metric grouping of one colour's rings (all of `rings` share a colour). With
+    `paper_of`, a triple with a circle off the others' sheet (`_off_sheet`) is rejected."""
     if not rings:
         return [], []
     colour = rings[0].blob.colour
@@ -144,6 +168,9 @@ def group_metric(
                     continue
                 if not (_sizes_differ(a, m, patterns) and _sizes_differ(b, m, patterns)):
                     reject((a, m, b), GroupRejection.SIZES)
+                    continue
+                if paper_of is not None and _off_sheet(paper_of((a, m, b))):
+                    reject((a, m, b), GroupRejection.OFF_SHEET)
                     continue
                 s = (
                     _spacing_score(_dist(a, m), sp, tol)

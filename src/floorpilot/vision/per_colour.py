@@ -24,14 +24,14 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import BlobCandidate
 from floorpilot.vision.circles import expected_width_px, reclosed, retested, rings_of
-from floorpilot.vision.group import Grouping, Ring, group_metric, images_to_m
+from floorpilot.vision.group import Grouping, PaperShares, Ring, group_metric, images_to_m
 from floorpilot.vision.mixture import remix
 from floorpilot.vision.partner import find_partners
 from floorpilot.vision.result import BlobRejection, GroupRejection, RejectedBlob, RejectedGroup
 from floorpilot.vision.segment import Thresholds
 from floorpilot.vision.split import split_merged, split_rows
 from floorpilot.vision.tracking import KnownPaths, is_known_path
-from floorpilot.vision.verify import complete_triples, on_paper
+from floorpilot.vision.verify import complete_triples, on_paper, ring_paper_shares
 
 __all__ = ["colour_groupings"]
 
@@ -53,10 +53,13 @@ def colour_groupings(
     floor position) of path patterns the previous frame found; a pair at one of them is
     not checked again for a third circle."""
     rings, rejected = _rings(cands, frame, thr, config, camera)
-    g, rg = group_metric(rings, config.patterns, config.detector, camera)
+    paper_of = _paper_of(frame, thr, camera, config.detector.paper_min)
+    g, rg = group_metric(rings, config.patterns, config.detector, camera, paper_of)
     lone = _lone_large(rings, g, config, camera)
     if lone:
-        g += _partnered(lone, g, frame, lenient(), config, camera, by_colour=not thr.noisy)
+        g += _partnered(
+            lone, g, frame, lenient(), config, camera, paper_of, by_colour=not thr.noisy
+        )
     known = [x for x in g if is_known_path(x, known_paths, config.patterns.spacing_m)]
     fresh = [x for x in g if not any(x is k for k in known)]
     if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
@@ -166,6 +169,7 @@ def _partnered(
     lenient: Thresholds,
     config: Config,
     camera: CameraModel,
+    paper_of: PaperShares | None,
     *,
     by_colour: bool = True,
 ) -> list[Grouping]:
@@ -201,8 +205,19 @@ def _partnered(
         larges.append(large)
     if not smalls:
         return []
-    found, _ = group_metric(smalls + larges, config.patterns, config.detector, camera)
+    found, _ = group_metric(smalls + larges, config.patterns, config.detector, camera, paper_of)
     return [x for x in found if x.kind is not PatternKind.HOME]  # a home has one large
+
+
+def _paper_of(
+    frame: Image, thr: Thresholds, camera: CameraModel, paper_min: float
+) -> PaperShares | None:
+    """The paper round rings in this frame (`verify.ring_paper_shares`), for the grouping to
+    judge whether a triple's circles share a sheet; None where paper is not judged (as in
+    `verify.on_paper`: `paper_min` 0, or the frame's median brightness not measured)."""
+    if paper_min <= 0 or thr.median_v >= 255:
+        return None
+    return functools.partial(ring_paper_shares, frame=frame, median_v=thr.median_v, camera=camera)
 
 
 def _printed(

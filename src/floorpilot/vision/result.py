@@ -66,6 +66,7 @@ class GroupRejection(StrEnum):
     LOW_SCORE = "low_score"  # fits too loosely (below detector.min_score)
     TOO_FAR = "too_far"  # its small circle would image under half of T there: not a circle
     NO_PAPER = "no_paper"  # no paper round any of its circles (detector.paper_min)
+    OFF_SHEET = "off_sheet"  # a triple's circle shows none of the paper round another
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -38,6 +38,7 @@ __all__ = [
     "complete_triples",
     "on_paper",
     "paper_share",
+    "ring_paper_shares",
     "third_circle",
 ]
 
@@ -186,13 +187,14 @@ _PAPER_SAMPLES = np.vstack(
 _PAPER_SAMPLES.setflags(write=False)
 
 
-def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel) -> float:
-    """How much of the ring round the best of the grouping's circles looks like the paper the
-    patterns are printed on: pale (S ≤ 45) and at least as bright as the frame's median. A
-    floor's own motif discs that line up like a pattern (tiles, checker) have none; 1.0 when
-    no ring is in view (nothing to judge by)."""
+def ring_paper_shares(
+    rings: Sequence[Ring], frame: Image, median_v: float, camera: CameraModel
+) -> list[float | None]:
+    """For each ring, how much of the ring round it looks like the paper the patterns are
+    printed on: pale (S ≤ 45) and at least as bright as the frame's median; None where
+    fewer than 10 of its samples are in view (nothing to judge by)."""
     ring_pts = _PAPER_SAMPLES
-    pts = np.vstack([np.asarray(r.ground_m) + r.radius_m * ring_pts for r in g.rings])
+    pts = np.vstack([np.asarray(r.ground_m) + r.radius_m * ring_pts for r in rings])
     px = camera.ground_to_pixel(pts)  # every ring in one projection
     h, w = frame.shape[:2]
     uv = np.where(np.isfinite(px.uv_px), px.uv_px, -1.0)
@@ -200,16 +202,22 @@ def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel)
     u, v = np.round(uv).astype(np.intp).T
     hsv = cv2.cvtColor(np.ascontiguousarray(frame[v * ok, u * ok][:, None, :]), cv2.COLOR_BGR2HSV)
     pale = (hsv[:, 0, 1] <= _PAPER_S_MAX) & (hsv[:, 0, 2] >= median_v)
-    best: float | None = None
+    shares: list[float | None] = []
     n = len(ring_pts)
-    for k in range(len(g.rings)):
+    for k in range(len(rings)):
         seen = ok[k * n : (k + 1) * n]
-        if np.count_nonzero(seen) >= 10:
-            share = float(np.count_nonzero(pale[k * n : (k + 1) * n] & seen)) / np.count_nonzero(
-                seen
-            )
-            best = share if best is None else max(best, share)
-    return 1.0 if best is None else best
+        count = np.count_nonzero(seen)
+        pale_count = np.count_nonzero(pale[k * n : (k + 1) * n] & seen)
+        shares.append(float(pale_count) / count if count >= 10 else None)
+    return shares
+
+
+def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel) -> float:
+    """The paper round the best of the grouping's circles (`ring_paper_shares`). A floor's
+    own motif discs that line up like a pattern (tiles, checker) have none; 1.0 when no ring
+    is in view."""
+    shares = [s for s in ring_paper_shares(g.rings, frame, median_v, camera) if s is not None]
+    return max(shares) if shares else 1.0
 
 
 def on_paper(
