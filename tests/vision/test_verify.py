@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -198,3 +199,40 @@ def test_a_triple_with_a_circle_off_the_sheet_is_no_home():
         update={"detector": CFG.detector.model_copy(update={"paper_min": 0.0})}
     )
     assert [p.kind for p in detect(frame, unjudged).patterns] == [PatternKind.HOME]
+
+
+def test_a_tint_of_the_pairs_ink_is_no_third_circle():
+    """Where a home's third circle would be, the floor shows a faint tint of the pair's red
+    (a third of the way from the paper to the ink), enough for a lenient colour mask: not
+    ink like the pair's own, so no home. The same place printed in the pair's ink is one."""
+    from floorpilot.vision.blobs import find_blobs
+
+    paper = (235, 238, 240)
+    small, large, third = (1.6, 0.1), (1.85, 0.1), (2.1, 0.1)
+
+    def scene(third_bgr) -> np.ndarray:
+        frame = np.full((480, 640, 3), paper, np.uint8)
+        _draw(frame, small, 0.05, RED)
+        _draw(frame, large, 0.10, RED)
+        _draw(frame, third, 0.05, third_bgr)
+        return frame
+
+    def found(frame: np.ndarray, centre: tuple[float, float], size: CircleSize) -> Ring:
+        mask = (np.linalg.norm(frame.astype(float) - RED, axis=2) < 60).astype(np.uint8) * 255
+        blobs, _ = find_blobs(mask, "red", t_min_area_px=10)
+        uv = CAMERA.ground_to_pixel([centre]).uv_px[0]
+        blob = min((c.blob for c in blobs), key=lambda b: math.dist(b.centroid_px, uv))
+        return replace(_ring(*centre, size), blob=blob)
+
+    tint = tuple(round(0.33 * i + 0.67 * p) for i, p in zip(RED, paper, strict=True))
+    thr = _thresholds()
+    for third_bgr, kind in ((tint, PatternKind.PATH), (RED, PatternKind.HOME)):
+        frame = scene(third_bgr)
+        rings = (found(frame, small, CircleSize.SMALL), found(frame, large, CircleSize.LARGE))
+        pair = Grouping(PatternKind.PATH, "red", rings, None, 0.8)
+        (done,) = complete_triples([pair], frame, thr, CFG.patterns, CAMERA)
+        assert done.kind is kind
+    # the tint passes the colour mask and fills its place: only its reach tells it apart
+    tinted = scene(tint)
+    r = CFG.patterns.small_diameter_m / 2
+    assert third_circle(tinted, thr, "red", third, r, CircleSize.SMALL, CAMERA) is not None

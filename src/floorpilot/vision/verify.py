@@ -48,6 +48,20 @@ _FILLED = 0.35  # least share of the projected circle that must be ink
 _CLEAR = 0.12  # most share of its surroundings that may be ink
 _RING = 1.6  # the surroundings: out to this many radii
 _SCORE = 0.9  # a completed pattern's score, relative to its pair's
+_REACH = 0.4  # a third circle's inkiest pixels: at least this far from paper to its pair's ink
+
+
+def ink_reach(crop: Image, pixels: NDArray[np.bool_], line: InkLine) -> float:
+    """How far from the paper towards the ink of `line` the inkiest of `pixels` (a mask of
+    the BGR `crop`) reach: the 90th percentile of their blend fraction α (0 paper, 1 ink).
+    Even a far sliver's core is more ink than paper; a floor's faint tint of the ink's hue
+    that passes a lenient colour mask is not (five false completions reached 0.12–0.36,
+    the 59 true ones 0.62 and more, in three seeded accuracy sets)."""
+    bgr = crop[pixels].astype(np.float32)
+    if len(bgr) == 0:
+        return 0.0
+    alpha = bgr @ line.affine[0, :3] + line.affine[0, 3]
+    return float(np.percentile(alpha, 90))
 
 
 def colour_ink(thr: Thresholds, colour: str) -> Callable[[Image], NDArray[np.bool_]]:
@@ -68,9 +82,13 @@ def third_circle(
     size: CircleSize,
     camera: CameraModel,
     ink_of: Callable[[Image], NDArray[np.bool_]] | None = None,
+    like: Callable[[], InkLine | None] | None = None,
 ) -> Ring | None:
     """The circle of `colour` expected at `centre_m` (robot frame) if the frame shows one.
-    `ink_of(crop)`: which pixels of a BGR crop are ink (default: `thr`'s mask of `colour`)."""
+    `ink_of(crop)`: which pixels of a BGR crop are ink (default: `thr`'s mask of `colour`).
+    `like()`: the ink line (paper to ink) of a circle of the same pattern, asked for once the
+    circle is found; the inkiest of its pixels must then reach `_REACH` of the way along it
+    (`ink_reach`). None (or a line too faint to measure): not judged."""
     px = camera.ground_to_pixel(floor_rim_m(*centre_m, radius_m, _RIM_POINTS))
     if not np.all(px.valid):
         return None  # not wholly in view: nothing to check
@@ -101,6 +119,9 @@ def third_circle(
     ):
         return None
     part = (ink & near).astype(np.uint8)
+    line = like() if like is not None else None
+    if line is not None and ink_reach(crop, part > 0, line) < _REACH:
+        return None  # a tint of the floor, not ink like its pattern's
     m = cv2.moments(part, binaryImage=True)
     (cu, cv), axes, angle = moment_ellipse(m)
     ys, xs = np.nonzero(part)
@@ -132,7 +153,9 @@ def complete_triples(
     pattern's sheet is not its third circle. A third circle `mixture_from_m` or further
     away that `thr`'s mask misses is looked for again among the pixels that mix the pair's
     large circle's ink with its paper (`mixture.mixture_mask`): a far sliver's colour
-    washes out."""
+    washes out. Either way the third circle's inkiest pixels must reach `_REACH` (0.4) of
+    the way from the paper to the pair's own ink (`ink_reach`), where that line can be
+    measured."""
     out = []
     r_small, r_large = patterns.small_diameter_m / 2, patterns.large_diameter_m / 2
     for g in groupings:
@@ -142,19 +165,19 @@ def complete_triples(
         small, large = g.rings
         sx, sy = small.ground_m
         lx, ly = large.ground_m
-        line: InkLine | None = None
-        measured = False
+        # the pair's ink line (paper to ink), measured once for both places
+        line = functools.cache(lambda large=large: ink_line(frame, large.blob))
         for kind, centre, radius, size in (
             (PatternKind.HOME, (2 * lx - sx, 2 * ly - sy), r_small, CircleSize.SMALL),
             (PatternKind.DESTINATION, (2 * sx - lx, 2 * sy - ly), r_large, CircleSize.LARGE),
         ):
-            third = third_circle(frame, thr, g.colour, centre, radius, size, camera)
-            if third is None and math.hypot(*centre) >= mixture_from_m:
-                if not measured:  # the pair's ink line, once for both places
-                    line, measured = ink_line(frame, large.blob), True
-                if line is not None:
-                    mixed = functools.partial(mixture_mask, line=line)
-                    third = third_circle(frame, thr, g.colour, centre, radius, size, camera, mixed)
+            third = third_circle(frame, thr, g.colour, centre, radius, size, camera, like=line)
+            far = math.hypot(*centre) >= mixture_from_m
+            if third is None and far and (pair_line := line()) is not None:
+                mixed = functools.partial(mixture_mask, line=pair_line)
+                third = third_circle(
+                    frame, thr, g.colour, centre, radius, size, camera, mixed, like=line
+                )
             if third is None:
                 continue
             alone = Grouping(PatternKind.PATH, g.colour, (third,), None, 1.0)
