@@ -7,6 +7,7 @@ import math
 
 import cv2
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -14,12 +15,14 @@ from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import find_blobs
+from floorpilot.vision.coarse import coarse_thresholds
 from floorpilot.vision.group import Grouping, Ring
 from floorpilot.vision.mixture import InkLine, ink_line, mixture_mask, remix
 from floorpilot.vision.partner import find_partners
-from floorpilot.vision.result import Blob
+from floorpilot.vision.per_colour import colour_groupings
+from floorpilot.vision.result import Blob, BlobRejection
 from floorpilot.vision.segment import thresholds_from
-from floorpilot.vision.verify import complete_triples, third_circle
+from floorpilot.vision.verify import colour_ink, complete_triples, third_circle
 
 CFG = load_config()
 CAMERA = CameraModel.from_config(CFG.camera)
@@ -200,3 +203,51 @@ def test_nothing_to_remix_without_ink_or_beyond_a_whole_blob():
     assert filled.sum() > 0.9 * solid.mask.size * math.pi / 4  # already the whole ellipse
     again = remix(solid, frame, (200, 120))
     assert again is None or again.blob.area_px <= 1.1 * filled.sum()
+
+
+def _draw_floor_ellipse(
+    frame: np.ndarray, centre_m: tuple[float, float], along_m: float, across_m: float, bgr
+) -> None:
+    """A floor ellipse, `along_m` along the view (x) and `across_m` across it (y), semi-axes."""
+    t = np.linspace(0, math.tau, 96, endpoint=False)
+    rim = np.column_stack([centre_m[0] + along_m * np.cos(t), centre_m[1] + across_m * np.sin(t)])
+    uv = CAMERA.ground_to_pixel(rim).uv_px
+    cv2.fillPoly(frame, [np.round(uv).astype(np.int32)], [float(c) for c in bgr], cv2.LINE_AA)
+
+
+def _faded_far_path(tips_alpha: float) -> tuple[np.ndarray, tuple[float, float]]:
+    """A path pattern 3.6 m away on grey paper: its large circle's middle two thirds
+    across in full ink, its tips a blend `tips_alpha` of the way from the paper to the ink
+    (under the frame's saturation threshold, over the lenient one)."""
+    paper = np.array([200.0, 200.0, 200.0])
+    frame = np.full((480, 640, 3), paper.astype(np.uint8), np.uint8)
+    large, small = (3.6, 0.0), (3.35, 0.0)
+    r_large = CFG.patterns.large_diameter_m / 2
+    _draw(frame, large, r_large, _blend(tips_alpha, GREEN, paper))
+    _draw_floor_ellipse(frame, large, r_large, 0.65 * r_large, GREEN)
+    _draw(frame, small, CFG.patterns.small_diameter_m / 2, GREEN)
+    return frame, large
+
+
+def _groupings_of(frame: np.ndarray):
+    thr = _thresholds()
+    ink = colour_ink(thr, "green")(frame).astype(np.uint8) * 255
+    cands, _ = find_blobs(ink, "green", t_min_area_px=CFG.detector.t_min_area_px)
+    return colour_groupings(cands, frame, thr, CFG, CAMERA, lambda: coarse_thresholds(thr, CFG))
+
+
+def test_a_far_large_circle_whose_tips_washed_out_is_sized_with_them():
+    frame, large = _faded_far_path(0.3)
+    # the threshold keeps only its fully inked middle: between the classes
+    groupings, rejected, _ = _groupings_of(frame)
+    (path,) = groupings
+    assert path.kind is PatternKind.PATH
+    _small, found = path.rings
+    assert found.size is CircleSize.LARGE
+    assert math.dist(found.ground_m, large) < 0.05
+    assert found.radius_m == pytest.approx(0.1, abs=0.012)  # the tips counted
+    assert not [r for r in rejected if r.reason is BlobRejection.WRONG_SIZE]
+    # without the faded tips (paper there) the middle alone is no circle: no pattern
+    bare, rejected, _ = _groupings_of(_faded_far_path(0.0)[0])
+    assert bare == []
+    assert [r.reason for r in rejected] == [BlobRejection.WRONG_SIZE]

@@ -31,6 +31,7 @@ from floorpilot.vision.group import Ring
 from floorpilot.vision.result import Blob, BlobRejection
 
 __all__ = [
+    "between_classes",
     "deviation_allowed_px",
     "expected_width_px",
     "lateral_radius_m",
@@ -102,6 +103,7 @@ def size_class(radius_m: float, config: Config) -> CircleSize | None:
 
 _LATERAL_SMALL_MAX = 1.3  # a laterally measured small circle: at most this × its radius
 _LATERAL_LARGE_MIN = 0.85  # a laterally measured large circle: at least this × its radius
+_FADED_MINOR = 0.75  # a large circle with faded tips: at least this × a large one's height there
 
 
 def lateral_size_class(radius_m: float, config: Config) -> CircleSize | None:
@@ -118,11 +120,53 @@ def lateral_size_class(radius_m: float, config: Config) -> CircleSize | None:
     return None
 
 
+def between_classes(radius_m: float, config: Config) -> bool:
+    """Whether a radius measured across a thin blob lies between the small and the large
+    class (`lateral_size_class` gives neither, and it is not too small or too large)."""
+    p = config.patterns
+    r_small, r_large = p.small_diameter_m / 2, p.large_diameter_m / 2
+    return _LATERAL_SMALL_MAX * r_small < radius_m < _LATERAL_LARGE_MIN * r_large
+
+
+def _faded_lateral_m(
+    cand: BlobCandidate,
+    per_m: float,
+    camera: CameraModel,
+    config: Config,
+    faded_major_px: Callable[[BlobCandidate], float | None],
+) -> float | None:
+    """A thin blob's lateral radius measured again with its faded tips (`faded_major_px`),
+    where the first measure lies between the classes and the blob is about as high as a
+    large circle there, and the new one makes it large; else None. Far away a weak ink's
+    tips, a pixel or two high, blend with the paper under the frame's threshold: a green
+    large circle at 3.5-4 m measured 0.075-0.084 m across, its tips counted 0.096-0.106 m.
+    Its middle, fully inked, keeps a large circle's height (0.88-1.14 of it measured); the
+    floor's stripes and tile edges that a lenient mask lengthens as much measured 0.3-0.5."""
+    lateral = lateral_radius_m(cand.blob, per_m)
+    if lateral is None or not between_classes(lateral, config):
+        return None
+    large_minor_px = config.patterns.large_diameter_m * per_m * camera.height_m * per_m
+    if cand.blob.axes_px[1] < _FADED_MINOR * large_minor_px / camera.fx_px:
+        return None  # range = fx / per_m: the view's depression is height × per_m / fx
+    major_px = faded_major_px(cand)
+    if major_px is None:
+        return None
+    again = major_px / (2.0 * per_m)
+    return again if lateral_size_class(again, config) is CircleSize.LARGE else None
+
+
 def rings_of(
-    cands: list[BlobCandidate], camera: CameraModel, config: Config, *, noisy: bool = False
+    cands: list[BlobCandidate],
+    camera: CameraModel,
+    config: Config,
+    *,
+    noisy: bool = False,
+    faded_major_px: Callable[[BlobCandidate], float | None] | None = None,
 ) -> list[Ring | BlobRejection]:
     """Shape test, perspective-correct floor circle and size class of every blob, batched:
-    one back-projection and one vectorised circle fit for all whole blobs."""
+    one back-projection and one vectorised circle fit for all whole blobs. With
+    `faded_major_px` (a blob's major axis with the faint tips the threshold cut off), a thin
+    blob sized between the classes may be measured again (`_faded_lateral_m`)."""
     out: list[Ring | BlobRejection] = [BlobRejection.NOT_ELLIPSE] * len(cands)
     p = config.patterns
     whole = [i for i, c in enumerate(cands) if not c.blob.touches_edge]
@@ -158,6 +202,9 @@ def rings_of(
             scale = dict(zip(whole, per_m.tolist(), strict=True))
             for k, i in enumerate(shaped):
                 centre = (float(centres[k, 0]), float(centres[k, 1]))
+                faded = None
+                if faded_major_px is not None:
+                    faded = _faded_lateral_m(cands[i], scale[i], camera, config, faded_major_px)
                 out[i] = ring_from_fit(
                     cands[i].blob,
                     centre,
@@ -165,7 +212,10 @@ def rings_of(
                     float(residuals[k]),
                     overlaps[k],
                     config,
-                    lateral_radius_m=lateral_radius_m(cands[i].blob, scale[i]),
+                    lateral_radius_m=lateral_radius_m(cands[i].blob, scale[i])
+                    if faded is None
+                    else faded,
+                    lateral_only=faded is not None,
                 )
     for i, c in enumerate(cands):
         if c.blob.touches_edge:
@@ -207,9 +257,11 @@ def ring_from_fit(
     config: Config,
     *,
     lateral_radius_m: float | None = None,
+    lateral_only: bool = False,
 ) -> Ring | BlobRejection:
     """The ring of a floor-circle fit, or why the blob is none. `lateral_radius_m`
-    (thin far blobs) sizes it when smaller than the fit's radius."""
+    (thin far blobs) sizes it when smaller than the fit's radius, or always with
+    `lateral_only` (measured with its faded tips: the fit along the view is as short)."""
     if not (math.isfinite(radius) and math.isfinite(centre[0]) and math.isfinite(centre[1])):
         return BlobRejection.OFF_FLOOR
     rel = residual / max(radius, 1e-9)
@@ -217,7 +269,7 @@ def ring_from_fit(
     allowed = 0.15 + 1.0 / max(blob.axes_px[1], 1.0)
     if rel > allowed:
         return BlobRejection.NOT_ELLIPSE
-    if lateral_radius_m is not None and lateral_radius_m < radius:
+    if lateral_radius_m is not None and (lateral_only or lateral_radius_m < radius):
         radius, size = lateral_radius_m, lateral_size_class(lateral_radius_m, config)
     else:
         size = size_class(radius, config)

@@ -22,16 +22,21 @@ from numpy.typing import NDArray
 from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
-from floorpilot.vision.blobs import BlobCandidate
+from floorpilot.vision.blobs import BlobCandidate, components, measure_component
 from floorpilot.vision.circles import expected_width_px, reclosed, retested, rings_of
 from floorpilot.vision.group import Grouping, PaperShares, Ring, group_metric, images_to_m
-from floorpilot.vision.mixture import remix
+from floorpilot.vision.mixture import ink_line, remix
 from floorpilot.vision.partner import find_partners
 from floorpilot.vision.result import BlobRejection, GroupRejection, RejectedBlob, RejectedGroup
-from floorpilot.vision.segment import Thresholds
+from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 from floorpilot.vision.split import split_merged, split_rows
 from floorpilot.vision.tracking import KnownPaths, is_known_path
-from floorpilot.vision.verify import complete_triples, on_paper, ring_paper_shares
+from floorpilot.vision.verify import (
+    complete_triples,
+    looks_like_paper,
+    on_paper,
+    ring_paper_shares,
+)
 
 __all__ = ["colour_groupings"]
 
@@ -52,7 +57,7 @@ def colour_groupings(
     search's), for the partner search and the third-circle check. `known_paths`: (colour,
     floor position) of path patterns the previous frame found; a pair at one of them is
     not checked again for a third circle."""
-    rings, rejected = _rings(cands, frame, thr, config, camera)
+    rings, rejected = _rings(cands, frame, thr, config, camera, lenient)
     paper_of = _paper_of(frame, thr, camera, config.detector.paper_min)
     g, rg = group_metric(rings, config.patterns, config.detector, camera, paper_of)
     lone = _lone_large(rings, g, config, camera)
@@ -84,15 +89,25 @@ def _rings(
     thr: Thresholds,
     config: Config,
     camera: CameraModel,
+    lenient: Callable[[], Thresholds] | None = None,
 ) -> tuple[list[Ring], list[RejectedBlob]]:
     """The rings of one colour's blobs (each found once), joined circles split, and the
-    blobs rejected."""
+    blobs rejected. With `lenient()` (the frame's lenient thresholds), a hue colour's thin
+    blob sized between the classes is measured again with its faded tips
+    (`_faded_major_px`)."""
     h, w = frame.shape[:2]
     t_min = config.detector.t_min_area_px
     rejected: list[RejectedBlob] = []
     unique = _dedupe(cands)
     rings = []
-    tested = rings_of(unique, camera, config, noisy=thr.noisy)
+    faded = None
+    # a hue ink's far tips wash out towards the paper's hue; black's lenient mask (by value
+    # alone) lengthens a dark floor's tiles and stripes just as well
+    if lenient is not None and unique and _by_hue(unique[0].blob.colour, config):
+        faded = functools.partial(
+            _faded_major_px, frame=frame, lenient=lenient, median_v=thr.median_v
+        )
+    tested = rings_of(unique, camera, config, noisy=thr.noisy, faded_major_px=faded)
     if thr.noisy:
         tested = reclosed(unique, tested, camera, config, (w, h))
     # a hue colour only: to one segmented by darkness (black) a dark ink of any hue blends
@@ -128,6 +143,49 @@ def _rings(
         else:
             rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
     return rings, rejected
+
+
+_FADED_PAD = 0.3  # the tips are sought this share of a blob's width beyond it on each side ...
+_FADED_PAD_PX = (2, 3)  # ... plus this many pixels across (u) and along (v) the image
+_FADED_COVER = 0.9  # the lenient piece holds at least this share of the blob: it is the blob
+
+
+def _faded_major_px(
+    cand: BlobCandidate, frame: Image, lenient: Callable[[], Thresholds], median_v: float
+) -> float | None:
+    """The major axis of a thin far blob with the faint tips the frame's threshold cut off:
+    the piece of the colour's lenient mask round it that holds the blob, where it ends in
+    paper (`verify.looks_like_paper` past its tips: a faded tip blends into the paper, a
+    floor's stripe or tile runs into the floor); None where there is no such piece, or it
+    reaches the image's edge. The lenient mask is the half-resolution search's, which
+    finds the far slivers the full-resolution threshold loses."""
+    b = cand.blob
+    u0, v0, u1, v1 = b.bbox_px
+    h, w = frame.shape[:2]
+    pad_u = int(_FADED_PAD * (u1 - u0 + 1)) + _FADED_PAD_PX[0]
+    pad_v = _FADED_PAD_PX[1]
+    wu0, wv0 = max(0, u0 - pad_u), max(0, v0 - pad_v)
+    wu1, wv1 = min(w - 1, u1 + pad_u), min(h - 1, v1 + pad_v)
+    crop = np.ascontiguousarray(frame[wv0 : wv1 + 1, wu0 : wu1 + 1])
+    thr = lenient()
+    ink = ((label_image(to_hsv(crop), thr) & thr.bit(b.colour)) > 0).astype(np.uint8)
+    n, labels, stats, _ = components(ink)
+    inside = np.zeros(ink.shape, bool)
+    inside[v0 - wv0 : v1 - wv0 + 1, u0 - wu0 : u1 - wu0 + 1] = cand.mask > 0
+    overlap = np.bincount(labels[inside], minlength=n)
+    overlap[0] = 0
+    best = int(np.argmax(overlap))
+    if best == 0 or overlap[best] < _FADED_COVER * b.area_px:
+        return None
+    x, y, bw, bh = (int(v) for v in stats[best, :4])
+    piece = np.ascontiguousarray((labels[y : y + bh, x : x + bw] == best).astype(np.uint8))
+    whole = measure_component(piece, stats[best], b.colour, (wu0, wv0), (w, h)).blob
+    if whole.touches_edge:
+        return None
+    line = ink_line(frame, whole)  # its paper: the median a few pixels past its tips
+    if line is None or not looks_like_paper(line.paper_bgr, median_v):
+        return None
+    return float(whole.axes_px[0])
 
 
 _MAX_REMIXES = 4  # a grainy frame's non-elliptical blobs segmented again, per colour, largest first

@@ -36,6 +36,7 @@ from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 __all__ = [
     "colour_ink",
     "complete_triples",
+    "looks_like_paper",
     "on_paper",
     "paper_share",
     "ring_paper_shares",
@@ -208,6 +209,15 @@ _PAPER_SAMPLES = np.vstack(
     ]
 )
 _PAPER_SAMPLES.setflags(write=False)
+
+
+def looks_like_paper(bgr: NDArray[np.float32], median_v: float) -> bool:
+    """Whether a colour (BGR) is the paper's as `ring_paper_shares` judges its samples: pale
+    (S ≤ 45) and at least as bright as the frame's median (any brightness when the median
+    is not measured, 255)."""
+    pixel = np.clip(np.round(np.asarray(bgr, np.float32)), 0, 255).astype(np.uint8)
+    _, s, v = (int(x) for x in cv2.cvtColor(pixel.reshape(1, 1, 3), cv2.COLOR_BGR2HSV)[0, 0])
+    return s <= _PAPER_S_MAX and (median_v >= 255 or v >= median_v)
 
 
 def ring_paper_shares(
