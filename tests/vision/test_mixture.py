@@ -124,6 +124,24 @@ def test_a_washed_out_far_small_circle_is_found_as_the_large_ones_partner():
     assert again[0].blob.bbox_px == partner.blob.bbox_px
 
 
+def test_a_grainy_frames_partner_is_sought_by_colour_too_where_a_small_circle_is_big_enough():
+    """High gain: noise of σ 35 DN on every channel (seeded) pushes the far small circle's
+    pixels off the line from the paper to the large circle's ink, so the mix alone misses
+    it; the lenient colour mask still shows it, where a small circle images to T pixels or
+    more (`within_m`), and only there."""
+    frame, large, small = _far_path(1.0)
+    rng = np.random.default_rng(2)
+    grainy = np.clip(frame + rng.normal(0.0, 35.0, frame.shape), 0, 255).astype(np.uint8)
+    found = _found(frame, large, CircleSize.LARGE)
+    thr = _thresholds()
+    args = ([found], grainy, thr, CFG.patterns, CAMERA, 0.2)
+    assert find_partners(*args, by_colour=False) == []  # by the mix alone: missed
+    (pair,) = find_partners(*args, grainy=True)
+    assert math.dist(pair[0].ground_m, small) < 0.03
+    assert pair[1] is found
+    assert find_partners(*args, grainy=True, within_m=3.0) == []  # beyond the range given
+
+
 def test_no_partner_on_bare_paper():
     frame, large, _ = _far_path(0.0)  # the small circle is paper: not drawn at all
     found = _found(frame, large, CircleSize.LARGE)

@@ -74,13 +74,20 @@ def find_partners(
     spacing_tolerance: float,
     *,
     by_colour: bool = True,
-    mixture_within_m: float = math.inf,
+    within_m: float = math.inf,
+    grainy: bool = False,
 ) -> list[tuple[Ring, Ring]]:
     """(small, large) for each lone large ring (one colour, nearest first, at most
     `_MAX_SEARCHES`) whose small circle shows one spacing away: in `thr`'s (lenient) mask
-    (unless not `by_colour`), else, for a large ring within `mixture_within_m`, among the
-    pixels that mix its own ink with its paper (`mixture.mixture_mask`), where a far
-    sliver's washed-out colour shows."""
+    (unless not `by_colour`), else among the pixels that mix the large ring's own ink with
+    its paper (`mixture.mixture_mask`), where a far sliver's washed-out colour shows. The
+    mix is sought only for a large ring within `within_m`. In a `grainy` frame (high gain)
+    the colour mask too is searched only within `within_m` (where a small circle images to
+    T pixels or more): beyond it, its chroma speckle made "small circles" for lone floor
+    motifs; within it, a true small circle whose colour the noise washed out under the
+    full-resolution threshold still shows in the lenient mask, where chroma noise pushes
+    its pixels off the mix's line (dark recall on three seeded accuracy sets +1.0 to +1.4
+    points, dim +0.3 on one, for two more false positives in all)."""
     h, w = frame.shape[:2]
     sp, r_small = patterns.spacing_m, patterns.small_diameter_m / 2
     found: list[tuple[Ring, Ring]] = []
@@ -91,11 +98,13 @@ def find_partners(
         u0, v0, u1, v1 = box
         crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
         args = (crop, (u0, v0), large, frame, thr, camera, sp, spacing_tolerance, r_small)
-        small = _partner(colour_ink(thr, large.blob.colour), *args) if by_colour else None
-        if small is None and math.hypot(*large.ground_m) <= mixture_within_m:
-            line = ink_line(frame, large.blob)
-            if line is not None:
-                small = _partner(functools.partial(mixture_mask, line=line), *args)
+        line = functools.cache(lambda large=large: ink_line(frame, large.blob))
+        within = math.hypot(*large.ground_m) <= within_m
+        small = None
+        if by_colour and (within or not grainy):
+            small = _partner(colour_ink(thr, large.blob.colour), *args)
+        if small is None and within and (pair_line := line()) is not None:
+            small = _partner(functools.partial(mixture_mask, line=pair_line), *args)
         if small is not None:
             found.append((small, large))
     return found

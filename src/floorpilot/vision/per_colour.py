@@ -62,9 +62,7 @@ def colour_groupings(
     g, rg = group_metric(rings, config.patterns, config.detector, camera, paper_of)
     lone = _lone_large(rings, g, config, camera)
     if lone:
-        g += _partnered(
-            lone, g, frame, lenient(), config, camera, paper_of, by_colour=not thr.noisy
-        )
+        g += _partnered(lone, g, frame, lenient(), config, camera, paper_of, grainy=thr.noisy)
     known = [x for x in g if is_known_path(x, known_paths, config.patterns.spacing_m)]
     fresh = [x for x in g if not any(x is k for k in known)]
     if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
@@ -229,19 +227,18 @@ def _partnered(
     camera: CameraModel,
     paper_of: PaperShares | None,
     *,
-    by_colour: bool = True,
+    grainy: bool = False,
 ) -> list[Grouping]:
     """Patterns of lone large rings whose small circle segmentation missed
     (`partner.find_partners`), grouped and judged like any rings: the two large circles of
     a destination find the same small one, which is taken once (and a small circle that is
-    already part of a grouping not at all). Not `by_colour` in a grainy frame: there, lone
-    floor motifs found a "small circle" in the colour mask's speckle as often as lone large
-    circles found their own; only the ink's mix with the paper is looked for, and only
-    where a small circle images to T pixels or more."""
+    already part of a grouping not at all). In a `grainy` frame partners are sought only
+    where a small circle images to T pixels or more, and one found in the colour mask must
+    be ink like its large circle's (`find_partners`)."""
     taken = [r.ground_m for g in groupings for r in g.rings]
-    mixture_within_m = math.inf
-    if not by_colour:  # and where a small circle images under T pixels, not even its mix
-        mixture_within_m = _small_circle_range_m(config, camera, 1.0)
+    within_m = math.inf
+    if grainy:  # not where a small circle images under T pixels
+        within_m = _small_circle_range_m(config, camera, 1.0)
     reach = config.patterns.small_diameter_m / 2
     smalls: list[Ring] = []
     larges: list[Ring] = []
@@ -252,8 +249,8 @@ def _partnered(
         config.patterns,
         camera,
         config.detector.spacing_tolerance,
-        by_colour=by_colour,
-        mixture_within_m=mixture_within_m,
+        within_m=within_m,
+        grainy=grainy,
     )
     for small, large in pairs:
         if any(math.dist(small.ground_m, p) < reach for p in taken):
