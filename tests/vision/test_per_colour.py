@@ -21,8 +21,10 @@ def _ring(x: float, size: CircleSize) -> Ring:
 
 
 def test_near_lone_large_circles_seek_a_partner_only_in_a_grainy_frame():
-    near, far, paired = _ring(1.8, CircleSize.LARGE), _ring(3.2, CircleSize.LARGE), _ring(
-        1.2, CircleSize.LARGE
+    near, far, paired = (
+        _ring(1.8, CircleSize.LARGE),
+        _ring(3.2, CircleSize.LARGE),
+        _ring(1.2, CircleSize.LARGE),
     )
     small = _ring(0.95, CircleSize.SMALL)
     path = Grouping(PatternKind.PATH, "red", (small, paired), None, 0.9)

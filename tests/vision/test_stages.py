@@ -558,7 +558,7 @@ def test_a_lone_far_large_circle_finds_its_washed_out_small_one(monkeypatch):
     for small_m, large_m in (((3.9, 0.05), (3.9, 0.3)), ((3.95, -0.2), (4.2, -0.2))):
         frame = _far_pair_frame(small_m, large_m, small_bgr=(150, 145, 175))
         with monkeypatch.context() as m:
-            m.setattr(per_colour, "_lone_large", lambda *args: [])
+            m.setattr(per_colour, "_lone_large", lambda *args, **kwargs: [])
             assert [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"] == []
         (path,) = [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"]
         assert path.kind.value == "path"
