@@ -142,6 +142,22 @@ def test_a_grainy_frames_partner_is_sought_by_colour_too_where_a_small_circle_is
     assert find_partners(*args, grainy=True, within_m=3.0) == []  # beyond the range given
 
 
+def test_the_places_one_spacing_away_on_ink_are_the_small_circles():
+    """`partner._on_spacing_circle` (a grainy frame's partner search by place): of the
+    places one spacing round a large circle, those whose pixel is ink; here the ink is the
+    small circle alone, so every place given lies on it, and bare paper gives none."""
+    from floorpilot.vision.partner import _MAX_SCANS, _on_spacing_circle
+
+    frame, large, small = _far_path(1.0)
+    ring = _found(frame, large, CircleSize.LARGE)
+    ink = np.zeros(frame.shape[:2], np.uint8)
+    _draw(ink, small, CFG.patterns.small_diameter_m / 2, [1])
+    places = _on_spacing_circle(ink, (0, 0), ring, CAMERA, CFG.patterns.spacing_m)
+    assert 1 <= len(places) <= _MAX_SCANS
+    assert all(math.dist(p, small) < CFG.patterns.small_diameter_m / 2 for p in places)
+    assert _on_spacing_circle(np.zeros_like(ink), (0, 0), ring, CAMERA, 0.25) == []
+
+
 def test_no_partner_on_bare_paper():
     frame, large, _ = _far_path(0.0)  # the small circle is paper: not drawn at all
     found = _found(frame, large, CircleSize.LARGE)

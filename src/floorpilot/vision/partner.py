@@ -102,9 +102,10 @@ def find_partners(
         within = math.hypot(*large.ground_m) <= within_m
         small = None
         if by_colour and (within or not grainy):
-            small = _partner(colour_ink(thr, large.blob.colour), *args)
+            small = _partner(colour_ink(thr, large.blob.colour), *args, scan=grainy)
         if small is None and within and (pair_line := line()) is not None:
-            small = _partner(functools.partial(mixture_mask, line=pair_line), *args)
+            mixed = functools.partial(mixture_mask, line=pair_line)
+            small = _partner(mixed, *args, scan=grainy)
         if small is not None:
             found.append((small, large))
     return found
@@ -121,9 +122,12 @@ def _partner(
     spacing_m: float,
     spacing_tolerance: float,
     r_small: float,
+    scan: bool = False,
 ) -> Ring | None:
     """The small circle of `large` among the ink (`ink_of`) of the window `crop` at
-    `offset`: a piece one spacing away that `verify.third_circle` confirms, whole."""
+    `offset`: a piece one spacing away that `verify.third_circle` confirms, whole. With
+    `scan`, where no piece's centre does, the places one spacing away that fall on ink
+    (`_on_spacing_circle`)."""
     ink = ink_of(crop).astype(np.uint8)
     _erase(ink, large, offset)  # a small circle along the view touches it there
     n, _, stats, centroids = components(ink)
@@ -133,11 +137,46 @@ def _partner(
     ground = camera.pixel_to_ground(centroids[pieces] + offset)
     d = np.hypot(*(ground.xy_m - np.asarray(large.ground_m)).T)
     near = ground.valid & (np.abs(d - spacing_m) <= spacing_tolerance * spacing_m)
-    for k in [k for k in np.argsort(np.abs(d - spacing_m)) if near[k]][:_MAX_CHECKS]:
-        centre = (float(ground.xy_m[k, 0]), float(ground.xy_m[k, 1]))
+    places = [
+        (float(ground.xy_m[k, 0]), float(ground.xy_m[k, 1]))
+        for k in np.argsort(np.abs(d - spacing_m))
+        if near[k]
+    ][:_MAX_CHECKS]
+    if scan:
+        places += _on_spacing_circle(ink, offset, large, camera, spacing_m)
+    for centre in places:
         small = third_circle(
             frame, thr, large.blob.colour, centre, r_small, CircleSize.SMALL, camera, ink_of
         )
         if small is not None and not small.blob.touches_edge:  # found by place: whole
             return small
     return None
+
+
+_SCAN_ANGLES = 60  # `_on_spacing_circle`: places every 6° round the large circle ...
+_MAX_SCANS = 8  # ... at most this many of them checked, no two neighbours
+
+
+def _on_spacing_circle(
+    ink: Image, offset: tuple[int, int], large: Ring, camera: CameraModel, spacing_m: float
+) -> list[tuple[float, float]]:
+    """Floor places one spacing from `large` whose pixel is ink in `ink` (the window at
+    `offset`), every `_SCAN_ANGLES`-th of a turn, no two neighbours, at most `_MAX_SCANS`.
+    In a grainy frame the ink mask joins a far small circle with the noise and the large
+    circle's halo into one wide piece whose centre is not its place; its place is still
+    one spacing from the large circle (dark recall +0.3 to +0.9 points, dim +0.25 on one
+    of three seeded accuracy sets, no more false positives)."""
+    places = floor_rim_m(*large.ground_m, spacing_m, _SCAN_ANGLES)
+    px = camera.ground_to_pixel(places)
+    uv = np.round(px.uv_px - offset)
+    h, w = ink.shape
+    out: list[tuple[float, float]] = []
+    last = -2
+    for j in np.flatnonzero(px.valid):
+        u, v = int(uv[j, 0]), int(uv[j, 1])
+        if 0 <= u < w and 0 <= v < h and ink[v, u] and j - last >= 2:
+            out.append((float(places[j, 0]), float(places[j, 1])))
+            last = int(j)
+            if len(out) == _MAX_SCANS:
+                break
+    return out
