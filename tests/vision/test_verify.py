@@ -236,3 +236,26 @@ def test_a_tint_of_the_pairs_ink_is_no_third_circle():
     tinted = scene(tint)
     r = CFG.patterns.small_diameter_m / 2
     assert third_circle(tinted, thr, "red", third, r, CircleSize.SMALL, CAMERA) is not None
+
+
+def test_a_pattern_of_near_black_tinted_ink_is_no_hue_pattern():
+    """Two near-black discs with a faint red cast where a path pattern's circles would be (a
+    dark floor tile tinted by JPEG's shared chroma beside a red mat): saturated enough for
+    the red mask, V = 42, but of chroma a tenth of the frame's median brightness. The same
+    pattern in red ink is found; the tinted one is a black pattern, not a red one."""
+    from floorpilot.vision import detect
+    from floorpilot.vision.result import GroupRejection
+
+    grey = (130, 130, 130)
+    frame = _path_scene(grey, paper=True)
+    found = detect(frame, CFG)
+    assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
+    tinted = np.full((480, 640, 3), grey, np.uint8)
+    corners = [(0.95, -0.15), (0.95, 0.15), (1.50, 0.15), (1.50, -0.15)]
+    uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
+    cv2.fillPoly(tinted, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
+    for centre, r in (((1.1, 0.0), 0.05), ((1.35, 0.0), 0.10)):
+        _draw(tinted, centre, r, (28, 28, 42))
+    grey_ink = detect(tinted, CFG)
+    assert [(p.kind, p.colour) for p in grey_ink.patterns] == [(PatternKind.PATH, "black")]
+    assert GroupRejection.GREY_INK in {r.reason for r in grey_ink.rejected_groups}

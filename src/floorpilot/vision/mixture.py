@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from floorpilot.vision.blobs import BlobCandidate, components, measure_component
 from floorpilot.vision.result import Blob
 
-__all__ = ["InkLine", "ink_line", "mixture_mask", "remix"]
+__all__ = ["InkLine", "core_bgr", "ink_line", "mixture_mask", "remix"]
 
 Image = NDArray[Any]
 _CORE = (0.0, 0.25, 0.5)  # ink samples: the centroid and ellipses at these fractions of the axes
@@ -99,27 +99,44 @@ _SAMPLES = _sample_pattern()
 _N_CORE = 1 + _CORE_ANGLES * (len(_CORE) - 1)
 
 
-def ink_line(frame: Image, blob: Blob) -> InkLine | None:
-    """The ink and paper colours of a found circle's `blob`: the median of its core pixels,
-    and of pixels a few past each end of its major axis (the paper beside a far circle's
-    sliver; above and below it the next circle or the floor may be a pixel or two away).
-    None when half of either is out of view or they hardly differ."""
+def _sampled_bgr(frame: Image, blob: Blob, part: slice) -> NDArray[np.float32] | None:
+    """The median colour (BGR) of the samples `part` of `_SAMPLES` round `blob`; None when
+    half of them are out of view."""
     (cu, cv), (major, minor), angle = blob.centroid_px, blob.axes_px, blob.angle_rad
     ca, sa = math.cos(angle), math.sin(angle)
-    along, shift, across = _SAMPLES
+    along, shift, across = (a[part] for a in _SAMPLES)
     x = along * (major / 2) + shift
     y = across * (minor / 2)
     u = np.rint(cu + ca * x - sa * y).astype(np.intp)
     v = np.rint(cv + sa * x + ca * y).astype(np.intp)
     h, w = frame.shape[:2]
-    inside = (u >= 0) & (v >= 0) & (u < w) & (v < h)
-    colours = []
-    for part in (slice(0, _N_CORE), slice(_N_CORE, None)):
-        ok = inside[part]
-        if 2 * int(np.count_nonzero(ok)) < len(ok):
-            return None
-        colours.append(np.median(frame[v[part][ok], u[part][ok]], axis=0).astype(np.float32))
-    line = InkLine(paper_bgr=colours[1], ink_bgr=colours[0])
+    ok = (u >= 0) & (v >= 0) & (u < w) & (v < h)
+    if 2 * int(np.count_nonzero(ok)) < len(ok):
+        return None
+    median: NDArray[np.float32] = np.median(frame[v[ok], u[ok]], axis=0).astype(np.float32)
+    return median
+
+
+_CORE_PART = slice(0, _N_CORE)
+_PAPER_PART = slice(_N_CORE, None)
+
+
+def core_bgr(frame: Image, blob: Blob) -> NDArray[np.float32] | None:
+    """The median colour (BGR) of a found circle's core: its centroid and ellipses at a
+    quarter and half of its axes (the ink of `ink_line`); None when half is out of view."""
+    return _sampled_bgr(frame, blob, _CORE_PART)
+
+
+def ink_line(frame: Image, blob: Blob) -> InkLine | None:
+    """The ink and paper colours of a found circle's `blob`: the median of its core pixels,
+    and of pixels a few past each end of its major axis (the paper beside a far circle's
+    sliver; above and below it the next circle or the floor may be a pixel or two away).
+    None when half of either is out of view or they hardly differ."""
+    ink = core_bgr(frame, blob)
+    paper = _sampled_bgr(frame, blob, _PAPER_PART)
+    if ink is None or paper is None:
+        return None
+    line = InkLine(paper_bgr=paper, ink_bgr=ink)
     return line if line.contrast >= _LEAST_CONTRAST else None
 
 

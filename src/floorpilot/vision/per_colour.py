@@ -35,6 +35,7 @@ from floorpilot.vision.verify import (
     complete_triples,
     looks_like_paper,
     on_paper,
+    plainly_inked,
     ring_paper_shares,
 )
 
@@ -76,7 +77,8 @@ def colour_groupings(
             paper=(thr.median_v, config.detector.paper_min),
             mixture_from_m=_small_circle_range_m(config, camera, _PARTNER_AREA_T),
         )
-    g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min)
+    by_hue = bool(g) and _by_hue(g[0].colour, config)
+    g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min, by_hue)
     rg += unprinted
     return g, rejected, rg
 
@@ -289,18 +291,30 @@ def _printed(
     thr: Thresholds,
     camera: CameraModel,
     paper_min: float,
+    by_hue: bool = False,
 ) -> tuple[list[Grouping], list[RejectedGroup]]:
     """The groupings with paper round a circle (`verify.paper_share` ≥ `paper_min`), and the
-    others rejected as `no_paper`. Paths the previous frame had (`known`) passed already;
-    nothing is judged with paper_min 0 or a frame whose median brightness is not measured
-    (`verify.on_paper`)."""
+    others rejected as `no_paper`; of a colour segmented `by_hue`, in a frame not grainy,
+    also those whose large circle shows hardly any of its colour (`verify.plainly_inked`),
+    as `grey_ink` (in a grainy frame chroma noise and casts blur the measure: a true far
+    green circle at 7 lx measured 0.07 of the median). Paths the previous frame had
+    (`known`) passed already; no paper is judged with paper_min 0 or a frame whose median
+    brightness is not measured (`verify.on_paper`)."""
     kept, dropped = [], []
+    judge_ink = by_hue and not thr.noisy
     for g in groupings:
-        if any(g is k for k in known) or on_paper(g, frame, camera, thr.median_v, paper_min):
+        reason = None
+        if any(g is k for k in known):
+            pass
+        elif not on_paper(g, frame, camera, thr.median_v, paper_min):
+            reason = GroupRejection.NO_PAPER
+        elif judge_ink and not plainly_inked(g, frame, thr.median_v):
+            reason = GroupRejection.GREY_INK
+        if reason is None:
             kept.append(g)
         else:
             centroids = tuple(r.blob.centroid_px for r in g.rings)
-            dropped.append(RejectedGroup(g.colour, centroids, GroupRejection.NO_PAPER))
+            dropped.append(RejectedGroup(g.colour, centroids, reason))
     return kept, dropped
 
 

@@ -67,6 +67,7 @@ class GroupRejection(StrEnum):
     TOO_FAR = "too_far"  # its small circle would image under half of T there: not a circle
     NO_PAPER = "no_paper"  # no paper round any of its circles (detector.paper_min)
     OFF_SHEET = "off_sheet"  # a triple's circle shows none of the paper round another
+    GREY_INK = "grey_ink"  # a hue colour's large circle shows hardly any of its colour
 
 
 @dataclass(frozen=True)

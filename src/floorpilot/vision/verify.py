@@ -29,7 +29,7 @@ from floorpilot.geometry.coverage import floor_rim_m
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import moment_ellipse, touches_border
 from floorpilot.vision.group import Grouping, Ring
-from floorpilot.vision.mixture import InkLine, ink_line, mixture_mask
+from floorpilot.vision.mixture import InkLine, core_bgr, ink_line, mixture_mask
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 
@@ -39,6 +39,7 @@ __all__ = [
     "looks_like_paper",
     "on_paper",
     "paper_share",
+    "plainly_inked",
     "ring_paper_shares",
     "third_circle",
 ]
@@ -261,3 +262,22 @@ def on_paper(
     if paper_min <= 0 or median_v >= 255:
         return True
     return paper_share(g, frame, median_v, camera) >= paper_min
+
+
+_INK_CHROMA = 0.2  # a hue ink's large circle: core chroma at least this share of the median V
+
+
+def plainly_inked(g: Grouping, frame: Image, median_v: float) -> bool:
+    """Whether a grouping of a hue colour shows its colour plainly in a large circle: the
+    chroma (max − min of B, G, R) of the circle's core (`mixture.core_bgr`) at least
+    `_INK_CHROMA` of the frame's median brightness. A near-black floor tile next to a
+    coloured mat, tinted by JPEG's shared chroma, reads saturated (S = chroma / V, and V is
+    small) and passes the hue mask; its chroma is a tenth of the median. In good light
+    (frames not `segment.is_noisy`) the large circles of 3,557 true detections in three
+    seeded accuracy sets measured 0.25 and more, seven phantom paths on checker and tile
+    floors 0.10–0.23. True when no large circle's core is in view."""
+    if median_v <= 0 or median_v >= 255:
+        return True
+    cores = [core_bgr(frame, r.blob) for r in g.rings if r.size is CircleSize.LARGE]
+    chromas = [float(c.max() - c.min()) for c in cores if c is not None]
+    return not chromas or max(chromas) >= _INK_CHROMA * median_v
