@@ -259,3 +259,34 @@ def test_a_pattern_of_near_black_tinted_ink_is_no_hue_pattern():
     grey_ink = detect(tinted, CFG)
     assert [(p.kind, p.colour) for p in grey_ink.patterns] == [(PatternKind.PATH, "black")]
     assert GroupRejection.GREY_INK in {r.reason for r in grey_ink.rejected_groups}
+
+
+def test_a_large_circle_cut_by_the_edge_must_fill_its_place_in_view():
+    """A large ring at the image's left edge, sized from its arc: a blob filling most of
+    where a large circle there images passes; a sliver filling 6 % of it (a tile motif's
+    edge piece) is rejected as `cut_unfilled`."""
+    from floorpilot.geometry.coverage import circle_image
+    from floorpilot.vision.per_colour import _cut_filled
+    from floorpilot.vision.result import GroupRejection
+    from floorpilot.vision.verify import _visible_area_px, cut_circles_fill
+
+    r_large = CFG.patterns.large_diameter_m / 2
+    centre = (1.0, 0.45)
+    whole = circle_image(CAMERA, centre[0], 2 * r_large, centre[1], rim_points=64)
+    small_ring = _ring(1.0, 0.2, CircleSize.SMALL)
+    probe = replace(_ring(*centre, CircleSize.LARGE), radius_m=r_large)
+    seen = _visible_area_px(probe, r_large, CAMERA, (640, 480))
+    assert 0 < seen < 0.8 * whole.area_px  # the edge cuts it
+
+    def pair(area_px: float) -> Grouping:
+        blob = replace(probe.blob, area_px=area_px, touches_edge=True)
+        return Grouping(PatternKind.PATH, "red", (small_ring, replace(probe, blob=blob)), None, 0.6)
+
+    filled, sliver = pair(0.9 * seen), pair(0.06 * seen)
+    assert cut_circles_fill(filled, CAMERA, r_large, (640, 480))
+    assert not cut_circles_fill(sliver, CAMERA, r_large, (640, 480))
+    frame = np.zeros((480, 640, 3), np.uint8)
+    kept, dropped = _cut_filled([filled, sliver], [], CAMERA, r_large, frame)
+    assert kept == [filled]
+    assert [d.reason for d in dropped] == [GroupRejection.CUT_UNFILLED]
+    assert _cut_filled([sliver], [sliver], CAMERA, r_large, frame) == ([sliver], [])  # known

@@ -33,6 +33,7 @@ from floorpilot.vision.split import split_merged, split_rows
 from floorpilot.vision.tracking import KnownPaths, is_known_path
 from floorpilot.vision.verify import (
     complete_triples,
+    cut_circles_fill,
     looks_like_paper,
     on_paper,
     plainly_inked,
@@ -79,6 +80,8 @@ def colour_groupings(
         )
     by_hue = bool(g) and _by_hue(g[0].colour, config)
     g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min, by_hue)
+    g, unfilled = _cut_filled(g, known, camera, config.patterns.large_diameter_m / 2, frame)
+    rg += unfilled
     rg += unprinted
     return g, rejected, rg
 
@@ -315,6 +318,27 @@ def _printed(
         else:
             centroids = tuple(r.blob.centroid_px for r in g.rings)
             dropped.append(RejectedGroup(g.colour, centroids, reason))
+    return kept, dropped
+
+
+def _cut_filled(
+    groupings: list[Grouping],
+    known: list[Grouping],
+    camera: CameraModel,
+    large_radius_m: float,
+    frame: Image,
+) -> tuple[list[Grouping], list[RejectedGroup]]:
+    """The groupings whose large circles cut by the image edge fill their place
+    (`verify.cut_circles_fill`), and the others rejected as `cut_unfilled`. Paths the
+    previous frame had (`known`) passed already."""
+    h, w = frame.shape[:2]
+    kept, dropped = [], []
+    for g in groupings:
+        if any(g is k for k in known) or cut_circles_fill(g, camera, large_radius_m, (w, h)):
+            kept.append(g)
+        else:
+            centroids = tuple(r.blob.centroid_px for r in g.rings)
+            dropped.append(RejectedGroup(g.colour, centroids, GroupRejection.CUT_UNFILLED))
     return kept, dropped
 
 

@@ -68,6 +68,7 @@ class GroupRejection(StrEnum):
     NO_PAPER = "no_paper"  # no paper round any of its circles (detector.paper_min)
     OFF_SHEET = "off_sheet"  # a triple's circle shows none of the paper round another
     GREY_INK = "grey_ink"  # a hue colour's large circle shows hardly any of its colour
+    CUT_UNFILLED = "cut_unfilled"  # a large circle cut by the edge does not fill its place
 
 
 @dataclass(frozen=True)

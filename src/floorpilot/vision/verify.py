@@ -36,6 +36,7 @@ from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 __all__ = [
     "colour_ink",
     "complete_triples",
+    "cut_circles_fill",
     "looks_like_paper",
     "on_paper",
     "paper_share",
@@ -264,20 +265,64 @@ def on_paper(
     return paper_share(g, frame, median_v, camera) >= paper_min
 
 
-_INK_CHROMA = 0.2  # a hue ink's large circle: core chroma at least this share of the median V
+_INK_CHROMA = 0.15  # a hue ink's large circle: core chroma at least this share of the median V
 
 
 def plainly_inked(g: Grouping, frame: Image, median_v: float) -> bool:
     """Whether a grouping of a hue colour shows its colour plainly in a large circle: the
     chroma (max − min of B, G, R) of the circle's core (`mixture.core_bgr`) at least
-    `_INK_CHROMA` of the frame's median brightness. A near-black floor tile next to a
+    `_INK_CHROMA` of the frame's median brightness. A near-black floor square next to a
     coloured mat, tinted by JPEG's shared chroma, reads saturated (S = chroma / V, and V is
     small) and passes the hue mask; its chroma is a tenth of the median. In good light
-    (frames not `segment.is_noisy`) the large circles of 3,557 true detections in three
-    seeded accuracy sets measured 0.25 and more, seven phantom paths on checker and tile
-    floors 0.10–0.23. True when no large circle's core is in view."""
+    (frames not `segment.is_noisy`), in three seeded accuracy sets, the large circles of
+    3,557 counted true detections measured 0.25 and more and those of far (5 m) green
+    patterns the benchmark does not count 0.17 and more; three phantom paths on checker
+    floors measured 0.10–0.15 (two more, 0.19, are not told apart by this). True when no
+    large circle's core is in view."""
     if median_v <= 0 or median_v >= 255:
         return True
     cores = [core_bgr(frame, r.blob) for r in g.rings if r.size is CircleSize.LARGE]
     chromas = [float(c.max() - c.min()) for c in cores if c is not None]
     return not chromas or max(chromas) >= _INK_CHROMA * median_v
+
+
+_CUT_FILL = 0.25  # a cut large circle's blob fills at least this share of its visible part
+
+
+def _visible_area_px(
+    ring: Ring, radius_m: float, camera: CameraModel, size: tuple[int, int]
+) -> float:
+    """Pixels inside the image where a floor circle of `radius_m` at the ring's centre
+    images (0 when its rim does not project)."""
+    px = camera.ground_to_pixel(floor_rim_m(*ring.ground_m, radius_m, 64))
+    if not np.all(np.isfinite(px.uv_px)):
+        return 0.0
+    w, h = size
+    rim = np.round(px.uv_px).astype(np.int32)
+    u0, v0 = np.maximum(rim.min(axis=0), 0)
+    u1, v1 = np.minimum(rim.max(axis=0), (w - 1, h - 1))
+    if u1 < u0 or v1 < v0:
+        return 0.0
+    mask = np.zeros((int(v1 - v0 + 1), int(u1 - u0 + 1)), np.uint8)
+    cv2.fillPoly(mask, [rim - (u0, v0)], 1)
+    return float(np.count_nonzero(mask))
+
+
+def cut_circles_fill(
+    g: Grouping, camera: CameraModel, large_radius_m: float, size: tuple[int, int]
+) -> bool:
+    """Whether each large circle of the grouping that the image edge cuts fills the part of
+    it in view as a circle's blob does: its area at least a quarter of the pixels in the
+    image where a large circle at its floor centre images. Such a ring is sized from its arc
+    alone (`circles.fit_floor_circle`), so a motif's sliver at the edge can fit a large
+    circle it hardly fills (a whole blob's axes tie its area to its circle). In three seeded
+    accuracy sets the cut large circles of true patterns filled 0.48 and more of their place
+    (over 500 detections), two phantom paths of tile motifs 0.06. (Overfilling is no sign:
+    true cut circles that merged with the floor at the edge filled up to 5.9 times.)"""
+    for r in g.rings:
+        if r.size is not CircleSize.LARGE or not r.blob.touches_edge:
+            continue
+        area = _visible_area_px(r, large_radius_m, camera, size)
+        if area > 0 and r.blob.area_px < _CUT_FILL * area:
+            return False
+    return True
