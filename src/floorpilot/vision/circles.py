@@ -23,7 +23,7 @@ from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import BlobCandidate, reclose
 from floorpilot.vision.ellipses import (
     ellipse_deviations_px,
-    ellipse_points_px,
+    ellipse_rims_px,
     fit_circles,
     fit_floor_circle,
 )
@@ -61,12 +61,45 @@ def width_map(camera: CameraModel) -> NDArray[np.float64]:
     return table
 
 
+@functools.lru_cache(maxsize=16)
+def _width_rows(camera: CameraModel) -> list[list[float]]:
+    """`width_map` as nested lists, for `_expected_widths_few`."""
+    rows: list[list[float]] = width_map(camera).tolist()
+    return rows
+
+
+_FEW_POINTS = 16  # up to this many points are interpolated in plain floats
+
+
+def _expected_widths_few(pts: list[list[float]], camera: CameraModel) -> list[float]:
+    """`expected_width_px` of a few finite points in plain floats: the same IEEE operations,
+    in the same order, as the array version, without its dozen array calls per batch."""
+    table = _width_rows(camera)
+    hi_u, hi_v = len(table[0]) - 1.000001, len(table) - 1.000001
+    out = []
+    for u, v in pts:
+        gu = min(max(u / _WIDTH_GRID_PX, 0.0), hi_u)
+        gv = min(max(v / _WIDTH_GRID_PX, 0.0), hi_v)
+        iu, iv = int(gu), int(gv)
+        fu, fv = gu - iu, gv - iv
+        row, below = table[iv], table[iv + 1]
+        top = row[iu] * (1 - fu) + row[iu + 1] * fu
+        bottom = below[iu] * (1 - fu) + below[iu + 1] * fu
+        out.append(top * (1 - fv) + bottom * fv)
+    return out
+
+
 def expected_width_px(uv: NDArray[np.float64], camera: CameraModel) -> NDArray[np.float64]:
     """Pixels per metre of floor seen side-on at each pixel (NaN above the horizon),
     interpolated bilinearly in the camera's cached map."""
+    flat = np.asarray(uv, np.float64).reshape(-1, 2)
+    if len(flat) <= _FEW_POINTS:
+        few = flat.tolist()
+        if all(math.isfinite(u) and math.isfinite(v) for u, v in few):
+            return np.array(_expected_widths_few(few, camera), np.float64)
     table = width_map(camera)
     rows, cols = table.shape
-    pts = np.asarray(uv, np.float64).reshape(-1, 2) / _WIDTH_GRID_PX
+    pts = flat / _WIDTH_GRID_PX
     gu = np.clip(pts[:, 0], 0.0, cols - 1.000001)
     gv = np.clip(pts[:, 1], 0.0, rows - 1.000001)
     iu, iv = gu.astype(np.intp), gv.astype(np.intp)
@@ -196,7 +229,7 @@ def rings_of(
             shaped.append(i)
             overlaps.append(math.exp(-((deviation / allowed) ** 2) / 2))
         if shaped:
-            rims = np.stack([ellipse_points_px(cands[i].blob) for i in shaped])
+            rims = ellipse_rims_px([cands[i].blob for i in shaped])
             ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
             centres, radii, residuals = fit_circles(ground)
             scale = dict(zip(whole, per_m.tolist(), strict=True))

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ __all__ = [
     "ellipse_deviation_px",
     "ellipse_deviations_px",
     "ellipse_points_px",
+    "ellipse_rims_px",
     "eq17_residual",
     "fit_circle",
     "fit_circles",
@@ -38,15 +40,46 @@ __all__ = [
 F64 = NDArray[np.float64]
 
 
+@functools.lru_cache(maxsize=8)
+def _unit_circle(n: int) -> tuple[F64, F64]:
+    """cos t and sin t at `n` even steps round the circle (read-only, computed once per n:
+    the tables cost more than the points)."""
+    t = np.linspace(0.0, math.tau, n, endpoint=False)
+    cos_t, sin_t = np.cos(t), np.sin(t)
+    cos_t.setflags(write=False)
+    sin_t.setflags(write=False)
+    return cos_t, sin_t
+
+
 def ellipse_points_px(blob: Blob, n: int = 24) -> F64:
     """`n` points on the blob's moment ellipse, (n, 2) pixels."""
-    t = np.linspace(0.0, math.tau, n, endpoint=False)
-    a, b = blob.axes_px[0] / 2, blob.axes_px[1] / 2
-    ca, sa = math.cos(blob.angle_rad), math.sin(blob.angle_rad)
-    x, y = a * np.cos(t), b * np.sin(t)
-    return np.column_stack(
-        [blob.centroid_px[0] + ca * x - sa * y, blob.centroid_px[1] + sa * x + ca * y]
-    )
+    rim: F64 = ellipse_rims_px([blob], n)[0]
+    return rim
+
+
+def ellipse_rims_px(blobs: Sequence[Blob], n: int = 24) -> F64:
+    """`ellipse_points_px` of many blobs at once, (M, n, 2) pixels: each element is the same
+    arithmetic, in the same order, as one blob's."""
+    cos_t, sin_t = _unit_circle(n)
+    per_blob = np.array(
+        [
+            (
+                b.axes_px[0] / 2,
+                b.axes_px[1] / 2,
+                math.cos(b.angle_rad),
+                math.sin(b.angle_rad),
+                b.centroid_px[0],
+                b.centroid_px[1],
+            )
+            for b in blobs
+        ]
+    ).reshape(-1, 6, 1)
+    a, b, ca, sa, cu, cv = (per_blob[:, j] for j in range(6))
+    x, y = a * cos_t, b * sin_t
+    rims = np.empty((len(per_blob), n, 2))
+    rims[..., 0] = cu + ca * x - sa * y
+    rims[..., 1] = cv + sa * x + ca * y
+    return rims
 
 
 def eq17_residual(candidate: BlobCandidate) -> float:
@@ -119,10 +152,15 @@ def fit_circles(points: F64) -> tuple[F64, F64, F64]:
     """Kåsa fits of many circles at once: `points` (M, N, 2) → centres (M, 2), radii (M,),
     rms residuals (M,). Rows with non-finite points give NaN."""
     mean = points.mean(axis=1, keepdims=True)
-    u, v = (points - mean)[..., 0], (points - mean)[..., 1]
-    suu, svv, suv = (u * u).mean(1), (v * v).mean(1), (u * v).mean(1)
-    b1 = 0.5 * ((u**3).mean(1) + (u * v * v).mean(1))
-    b2 = 0.5 * ((v**3).mean(1) + (v * u * u).mean(1))
+    centred = points - mean
+    u, v = centred[..., 0], centred[..., 1]
+    uv = u * v  # u·v·v is (u·v)·v, and v·u·u is (u·v)·u: the same products
+    # every sum at once, each row summed as it would be alone
+    suu, svv, suv, su3, suvv, sv3, svuu = np.stack(
+        [u * u, v * v, uv, u**3, uv * v, v**3, uv * u]
+    ).mean(2)
+    b1 = 0.5 * (su3 + suvv)
+    b2 = 0.5 * (sv3 + svuu)
     det = suu * svv - suv * suv
     with np.errstate(divide="ignore", invalid="ignore"):
         uc = (b1 * svv - b2 * suv) / det
