@@ -177,3 +177,14 @@ def test_paper_model_round_trip(tilt_deg, pan_deg, seed):
     assert np.all(ground.valid)
     back = paper.ground_to_pixel(ground.xy_m)
     np.testing.assert_allclose(back.uv_px, uv, atol=1e-7)
+
+
+def test_floor_homography_gives_the_projected_pixels():
+    cam = CameraModel.from_config(load_config(overrides={"camera.pan_deg": 25.0}).camera)
+    hom = cam.floor_homography
+    assert hom is not None
+    xy = np.array([[0.8, -0.3], [2.5, 0.4], [4.0, 1.5]])
+    h = np.array(hom)
+    mapped = np.column_stack([xy, np.ones(len(xy))]) @ h.T
+    uv = mapped[:, :2] / mapped[:, 2:]
+    np.testing.assert_allclose(uv, cam.ground_to_pixel(xy).uv_px, atol=1e-9)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from floorpilot.config import load_config
@@ -11,6 +13,7 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.coverage import (
     camera_info,
     circle_image,
+    circle_image_bounds,
     floor_footprint_m,
     paper_model_error,
     view_width_m,
@@ -77,3 +80,31 @@ def test_a_coarse_rim_gives_the_area_within_a_per_cent():
         fine = circle_image(cam, forward_m, 0.1, 0.3)
         coarse = circle_image(cam, forward_m, 0.1, 0.3, rim_points=32)
         assert coarse.area_px == pytest.approx(fine.area_px, rel=0.01)
+
+
+@pytest.mark.parametrize("pan_deg", [0.0, 35.0])
+def test_circle_image_bounds_never_contradict_the_projection(pan_deg):
+    cfg = load_config(overrides={"camera.pan_deg": pan_deg})
+    cam = CameraModel.from_config(cfg.camera)
+    rng = np.random.default_rng(3)
+    decided = 0
+    for _ in range(3000):
+        forward_m, lateral_m = rng.uniform(-1.0, 8.0), rng.uniform(-4.0, 4.0)
+        diameter_m = rng.choice([0.1, 0.2, rng.uniform(0.02, 1.5)])
+        img = circle_image(cam, forward_m, diameter_m, lateral_m, rim_points=32)
+        bounds = circle_image_bounds(cam, forward_m, diameter_m, lateral_m)
+        assert bounds is not None
+        assert bounds.area_px_min <= img.area_px <= bounds.area_px_max
+        assert not (bounds.off_view and img.fully_in_view)
+        assert img.fully_in_view or not bounds.in_view
+        decided += bounds.off_view or bounds.in_view
+    assert decided > 1500  # most circles are told apart without projecting their rim
+
+
+def test_circle_image_bounds_need_a_homography():
+    cfg = load_config()
+    cam = CameraModel.from_config(cfg.camera)
+    assert circle_image_bounds(cam.with_pan(0.2), 2.0, 0.1) is not None
+    assert circle_image_bounds(dataclasses.replace(cam, model="paper"), 2.0, 0.1) is None
+    distorted = dataclasses.replace(cam, distortion=(0.1, 0.0, 0.0, 0.0, 0.0))
+    assert circle_image_bounds(distorted, 2.0, 0.1) is None

@@ -74,6 +74,7 @@ class PixelPoints:
         return np.asarray(self.status == ProjectionStatus.OK, dtype=np.bool_)
 
 
+_Row3 = tuple[float, float, float]
 _OK = np.int8(ProjectionStatus.OK)
 _OUTSIDE = np.int8(ProjectionStatus.OUTSIDE_IMAGE)
 
@@ -188,6 +189,26 @@ class CameraModel:
     @cached_property
     def has_distortion(self) -> bool:
         return any(c != 0.0 for c in self.distortion)
+
+    @cached_property
+    def floor_homography(self) -> tuple[_Row3, _Row3, _Row3] | None:
+        """The 3×3 map of floor points (x, y, 1) to (w·u, w·v, w), w the depth along the
+        optical axis, as plain floats; None where the image is no homography of the floor
+        (lens distortion, or the paper's equations). For quick checks: `ground_to_pixel`
+        gives the pixels themselves."""
+        if self.model != "pinhole" or self.has_distortion:
+            return None
+        r_cw, t = self._pose
+        k = ((self.fx_px, self.cx_px), (self.fy_px, self.cy_px), (0.0, 1.0))
+        rows = [
+            (
+                float(f * r_cw[i, 0] + c * r_cw[2, 0]),
+                float(f * r_cw[i, 1] + c * r_cw[2, 1]),
+                float(f * t[i] + c * t[2]),
+            )
+            for i, (f, c) in enumerate(k)
+        ]
+        return rows[0], rows[1], rows[2]
 
     # ---- public projections ---------------------------------------------------------------
     def ground_to_pixel(self, xy_m: ArrayLike) -> PixelPoints:

@@ -19,10 +19,12 @@ from floorpilot.geometry.camera import CameraModel
 __all__ = [
     "CameraInfo",
     "CircleImage",
+    "CircleImageBounds",
     "LegRange",
     "ModelErrorRow",
     "camera_info",
     "circle_image",
+    "circle_image_bounds",
     "floor_footprint_m",
     "floor_rim_m",
     "paper_model_error",
@@ -117,6 +119,75 @@ def circle_image(
         area_px=0.5 * abs(twice),
         fully_in_view=bool(np.all(px.valid)),
     )
+
+
+@dataclass(frozen=True)
+class CircleImageBounds:
+    """What `circle_image` of a circle must give (rim points a multiple of 4), known from
+    nine projected points: with the camera a homography of the floor, convex shapes in
+    front of it image to convex shapes, one inside another as on the floor. So the rim
+    polygon's image contains the centre's, contains that of its inscribed square (four of
+    its own points), and lies inside that of the square circumscribed round the circle.
+    The margins (`_BOUND_SLACK`) are far beyond rounding: a bound decides only what the
+    projection itself would."""
+
+    off_view: bool  # the centre's image is off the sensor or behind: so is a rim point
+    in_view: bool  # the circumscribed square's image is on the sensor: so is every rim point
+    area_px_min: float  # the inscribed square's image (0 unless the rim is surely in front)
+    area_px_max: float  # the circumscribed square's image (inf unless it is in front)
+
+
+_BOUND_SLACK = 1e-6  # px, px² per px² and m of depth: margins round every bound
+
+
+def circle_image_bounds(
+    camera: CameraModel, forward_m: float, diameter_m: float, lateral_m: float = 0.0
+) -> CircleImageBounds | None:
+    """`CircleImageBounds` of the circle `circle_image` would project, in plain floats (a
+    few microseconds instead of the projection's array calls); None where the camera is no
+    homography of the floor (`CameraModel.floor_homography`)."""
+    hom = camera.floor_homography
+    if hom is None:
+        return None
+    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = hom
+    eps = _BOUND_SLACK
+    lo_u, lo_v = -0.5 + eps, -0.5 + eps
+    hi_u, hi_v = camera.width_px - 0.5 - eps, camera.height_px - 0.5 - eps
+
+    def pixel(x: float, y: float) -> tuple[float, float, float]:
+        w = h20 * x + h21 * y + h22
+        if w <= eps:
+            return math.nan, math.nan, w
+        return (h00 * x + h01 * y + h02) / w, (h10 * x + h11 * y + h12) / w, w
+
+    def area(points: list[tuple[float, float, float]]) -> float:
+        twice = 0.0
+        for (u0, v0, _), (u1, v1, _) in zip(points, points[1:] + points[:1], strict=True):
+            twice += u0 * v1 - v0 * u1
+        return 0.5 * abs(twice)
+
+    r = diameter_m / 2
+    cu, cv, cw = pixel(forward_m, lateral_m)
+    if cw <= eps:  # behind, or too near the lens plane to tell
+        off_view = cw < -eps
+    else:
+        off_view = not (
+            -0.5 - 2 * eps <= cu <= camera.width_px - 0.5 + 2 * eps
+            and -0.5 - 2 * eps <= cv <= camera.height_px - 0.5 + 2 * eps
+        )
+    outer = [pixel(forward_m + dx * r, lateral_m + dy * r) for dx, dy in _SQUARE]
+    if not all(w > eps for _, _, w in outer):  # part of the square behind: nothing known
+        return CircleImageBounds(off_view, False, 0.0, math.inf)
+    in_view = all(lo_u <= u <= hi_u and lo_v <= v <= hi_v for u, v, _ in outer)
+    inner = [pixel(forward_m + dx * r, lateral_m + dy * r) for dx, dy in _DIAMOND]
+    outer_px = area(outer)
+    return CircleImageBounds(
+        off_view, in_view, area(inner) * (1 - eps) - eps, outer_px * (1 + eps) + eps
+    )
+
+
+_SQUARE = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))  # round the circle, in order
+_DIAMOND = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # rim points at t = k·π/2
 
 
 @dataclass(frozen=True)

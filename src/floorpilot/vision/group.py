@@ -27,7 +27,7 @@ import numpy as np
 
 from floorpilot.config import DetectorConfig, PatternsConfig
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.geometry.coverage import circle_image
+from floorpilot.geometry.coverage import circle_image, circle_image_bounds
 from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.result import Blob, GroupRejection, RejectedGroup
@@ -98,6 +98,12 @@ def _third_seen(a: Ring, b: Ring, diameter_m: float, camera: CameraModel, least_
     keeps no blob under T)."""
     x = 2 * b.ground_m[0] - a.ground_m[0]
     y = 2 * b.ground_m[1] - a.ground_m[1]
+    bounds = circle_image_bounds(camera, x, diameter_m, y)  # most cases, without projecting
+    if bounds is not None:
+        if bounds.off_view or bounds.area_px_max < least_px:
+            return False
+        if bounds.in_view and bounds.area_px_min >= least_px:
+            return True
     img = circle_image(camera, x, diameter_m, y, rim_points=32)  # one projection
     return img.fully_in_view and img.area_px >= least_px
 
@@ -233,10 +239,23 @@ def _too_far(
     return {
         id(ring)
         for ring in small
-        if _range(ring) >= 0.7 * d_least
-        and circle_image(camera, ring.ground_m[0], d, ring.ground_m[1], rim_points=32).area_px
-        < least_px
+        if _range(ring) >= 0.7 * d_least and _images_under(ring.ground_m, d, camera, least_px)
     }
+
+
+def _images_under(
+    centre_m: tuple[float, float], diameter_m: float, camera: CameraModel, least_px: float
+) -> bool:
+    """Whether a floor circle there images under `least_px` pixels (`circle_image` with 32
+    rim points, decided without projecting them where its bounds tell)."""
+    x, y = centre_m
+    bounds = circle_image_bounds(camera, x, diameter_m, y)
+    if bounds is not None:
+        if bounds.area_px_max < least_px:
+            return True
+        if bounds.area_px_min >= least_px:
+            return False
+    return circle_image(camera, x, diameter_m, y, rim_points=32).area_px < least_px
 
 
 def _select(
