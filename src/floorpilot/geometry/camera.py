@@ -267,9 +267,12 @@ class CameraModel:
     def _pinhole_pixel_to_ground(self, uv: FloatArray) -> GroundPoints:
         xd = (uv[:, 0] - self.cx_px) / self.fx_px
         yd = (uv[:, 1] - self.cy_px) / self.fy_px
-        x, y, converged = _undistort(xd, yd, self.distortion)
-        if self.has_distortion:  # a solution beyond the lens model's reach is a wrong branch
+        if self.has_distortion:
+            x, y, converged = _undistort(xd, yd, self.distortion)
+            # a solution beyond the lens model's reach is a wrong branch
             converged &= (x * x + y * y) <= self._max_valid_radius2
+        else:  # `_undistort` without distortion, less its copies
+            x, y, converged = xd, yd, np.isfinite(xd) & np.isfinite(yd)
         rays = np.column_stack([x, y, np.ones_like(x)]) @ self.rotation_world_from_camera.T
         down = -rays[:, 2]
         hits = down > 1e-12

@@ -47,9 +47,11 @@ class BlobCandidate:
 
     @functools.cached_property
     def contour_px(self) -> NDArray[np.float64]:
-        contours, _ = cv2.findContours(self.mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        outline = max(contours, key=len).reshape(-1, 2).astype(np.float64)
-        return outline + np.array(self.blob.bbox_px[:2], np.float64)
+        contours, _ = cv2.findContours(
+            self.mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE, offset=self.blob.bbox_px[:2]
+        )  # integer pixels, placed in the image exactly
+        outline: NDArray[np.float64] = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+        return outline
 
 
 def touches_border(bbox_px: tuple[int, int, int, int], size_px: tuple[int, int]) -> bool:

@@ -151,25 +151,52 @@ def fit_circle(points: F64) -> tuple[tuple[float, float], float, float]:
 def fit_circles(points: F64) -> tuple[F64, F64, F64]:
     """Kåsa fits of many circles at once: `points` (M, N, 2) → centres (M, 2), radii (M,),
     rms residuals (M,). Rows with non-finite points give NaN."""
-    mean = points.mean(axis=1, keepdims=True)
+    n = points.shape[1]
+    # np.mean is the sum divided by the count: the same numbers, fewer calls
+    mean = np.add.reduce(points, axis=1, keepdims=True) / n
     centred = points - mean
     u, v = centred[..., 0], centred[..., 1]
     uv = u * v  # u·v·v is (u·v)·v, and v·u·u is (u·v)·u: the same products
     # every sum at once, each row summed as it would be alone
-    suu, svv, suv, su3, suvv, sv3, svuu = np.stack(
-        [u * u, v * v, uv, u**3, uv * v, v**3, uv * u]
-    ).mean(2)
-    b1 = 0.5 * (su3 + suvv)
-    b2 = 0.5 * (sv3 + svuu)
-    det = suu * svv - suv * suv
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uc = (b1 * svv - b2 * suv) / det
-        vc = (b2 * suu - b1 * suv) / det
-    r = np.sqrt(uc * uc + vc * vc + suu + svv)
+    sums = np.add.reduce(np.stack([u * u, v * v, uv, u**3, uv * v, v**3, uv * u]), axis=2) / n
+    solved = _kasa_centres(sums) if len(points) <= _FEW_FITS else None
+    if solved is None:
+        suu, svv, suv, su3, suvv, sv3, svuu = sums
+        b1 = 0.5 * (su3 + suvv)
+        b2 = 0.5 * (sv3 + svuu)
+        det = suu * svv - suv * suv
+        with np.errstate(divide="ignore", invalid="ignore"):
+            uc = (b1 * svv - b2 * suv) / det
+            vc = (b2 * suu - b1 * suv) / det
+        r = np.sqrt(uc * uc + vc * vc + suu + svv)
+    else:
+        uc, vc, r = solved
     dist = np.hypot(u - uc[:, None], v - vc[:, None])
-    residual = np.sqrt(((dist - r[:, None]) ** 2).mean(1))
+    residual = np.sqrt(np.add.reduce((dist - r[:, None]) ** 2, axis=1) / n)
     centres = np.column_stack([uc, vc]) + mean[:, 0, :]
     return centres, r, residual
+
+
+_FEW_FITS = 8  # up to this many circles solve their 2 × 2 systems in plain floats
+
+
+def _kasa_centres(sums: F64) -> tuple[F64, F64, F64] | None:
+    """The Kåsa solve of `fit_circles` for a few circles, row by row in plain floats (the
+    same IEEE operations in the same order as the array version, without its twenty array
+    calls): centres (u, v) about the mean and radii; None where a system is singular."""
+    ucs, vcs, rs = [], [], []
+    for suu, svv, suv, su3, suvv, sv3, svuu in sums.T.tolist():
+        b1 = 0.5 * (su3 + suvv)
+        b2 = 0.5 * (sv3 + svuu)
+        det = suu * svv - suv * suv
+        if det == 0.0:
+            return None  # the arrays give inf or NaN there, without an error
+        uc = (b1 * svv - b2 * suv) / det
+        vc = (b2 * suu - b1 * suv) / det
+        ucs.append(uc)
+        vcs.append(vc)
+        rs.append(math.sqrt(uc * uc + vc * vc + suu + svv))
+    return np.array(ucs), np.array(vcs), np.array(rs)
 
 
 @dataclass(frozen=True)
