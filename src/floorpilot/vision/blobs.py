@@ -110,7 +110,8 @@ class RimCut:
         if cut <= self.current[k] + 5:  # the frame's threshold is already about there
             return None
         above = cv2.compare(strength, cut, cv2.CMP_GE)  # type: ignore[call-overload]
-        pieces = _pieces(cv2.bitwise_and(above, comp * 255), x, y, t_min_area_px)
+        # 255 × (0 or 1): the cut within the component, in one pass
+        pieces = _pieces(np.multiply(above, comp), x, y, t_min_area_px)
         return [(part, row) for part, row, _ in pieces] or None
 
 
@@ -121,14 +122,21 @@ def _pieces(
     one's 0/1 crop, its stats row and centroid in region pixels."""
     n, labels, stats, centroids = components(mask)
     out = []
-    for j in np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1:
-        sx, sy, sw, sh = (int(v) for v in stats[j, :4])
-        part = np.ascontiguousarray((labels[sy : sy + sh, sx : sx + sw] == j).astype(np.uint8))
+    for j in (np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1).tolist():
+        sx, sy, sw, sh = stats[j, :4].tolist()
+        part = _crop_of(labels, j, sx, sy, sw, sh)
         row = stats[j].copy()
         row[0] += x
         row[1] += y
         out.append((part, row, centroids[j] + (x, y)))
     return out
+
+
+def _crop_of(labels: Image, j: int, x: int, y: int, w: int, h: int) -> Image:
+    """Component `j`'s 0/1 uint8 mask over its box (x, y, w, h) of a label image: the
+    comparison's own (contiguous) bytes, read as uint8, with no copy."""
+    crop: Image = (labels[y : y + h, x : x + w] == j).view(np.uint8)
+    return crop
 
 
 def components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.float64]]:
@@ -148,7 +156,7 @@ def measure_component(
     size: tuple[int, int],
 ) -> BlobCandidate:
     """Moments and ellipse of one component given as a 0/1 crop (its contour on demand)."""
-    x, y, w, h = (int(v) for v in stats_row[:4])
+    x, y, w, h = stats_row[:4].tolist()
     ou, ov = offset
     bbox = (x + ou, y + ov, x + ou + w - 1, y + ov + h - 1)
     edge = touches_border(bbox, size)
@@ -272,10 +280,11 @@ def find_colour_blobs(
         for mask, r in parts or [(comp, row)]:
             kept.append(measure_component(mask, r, names[k], offset_px, size))
 
-    for i in big:
-        x, y, w, h = (int(v) for v in stats[i, :4])
-        comp = (cc[y : y + h, x : x + w] == i).astype(np.uint8)
-        bits = int(np.bitwise_or.reduce(labels[y : y + h, x : x + w][comp > 0], initial=0))
+    for i in big.tolist():
+        x, y, w, h = stats[i, :4].tolist()
+        comp = _crop_of(cc, i, x, y, w, h)
+        own = labels[y : y + h, x : x + w][comp.view(bool)]  # its pixels' labels
+        bits = int(np.bitwise_or.reduce(own, initial=0))
         colours = bits & ~extra_bits
         if not plausible[i] and colours & (colours - 1) == 0:
             # one colour and not a circle's width: no need to look further
@@ -286,7 +295,7 @@ def find_colour_blobs(
             continue
         strong = bits & ~weak_bits & ~extra_bits
         if plausible[i] and bits & weak_bits and strong:
-            name = _dominant(labels[y : y + h, x : x + w][comp > 0], strong, names)
+            name = _dominant(own, strong, names)
             if name is not None:
                 kept.append(measure_component(comp, stats[i], name, offset_px, size))
                 continue
@@ -298,7 +307,7 @@ def find_colour_blobs(
                 continue
             # several colours touch (ink beside a dark floor, clutter): each colour's own parts,
             # each judged by its own width
-            sub = ((labels[y : y + h, x : x + w] & (1 << k)) > 0).astype(np.uint8) & comp
+            sub: Image = ((labels[y : y + h, x : x + w] & (1 << k)) > 0).astype(np.uint8) & comp
             if s_se_px > 0:
                 sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((k_se, k_se), np.uint8))
             for part, row, centroid in _pieces(sub, x, y, t_min_area_px):
