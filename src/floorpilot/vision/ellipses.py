@@ -121,11 +121,14 @@ def ellipse_deviations_px(candidates: Sequence[BlobCandidate]) -> F64:
             for c in candidates
         ]
     ).T
-    ca, sa = np.cos(angle)[owner], np.sin(angle)[owner]
-    du, dv = pts[:, 0] - cu[owner], pts[:, 1] - cv[owner]
+    # each blob's numbers spread to its points in one indexing
+    ca, sa, cu_at, cv_at, a_at, b_at = np.stack([np.cos(angle), np.sin(angle), cu, cv, a, b])[
+        :, owner
+    ]
+    du, dv = pts[:, 0] - cu_at, pts[:, 1] - cv_at
     x, y = du * ca + dv * sa, -du * sa + dv * ca
     dist = np.hypot(x, y)
-    norm = np.sqrt((x / a[owner]) ** 2 + (y / b[owner]) ** 2)
+    norm = np.sqrt((x / a_at) ** 2 + (y / b_at) ** 2)
     with np.errstate(divide="ignore", invalid="ignore"):
         radial = np.where(norm > 0, dist * (1 - 1 / norm), 0.0)
     n = len(candidates)
