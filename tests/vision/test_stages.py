@@ -324,6 +324,32 @@ def test_rim_cut_sizes_blurred_ink_and_parts_joined_circles():
     assert len(kept) == 1
 
 
+def test_a_circle_joined_to_the_floors_own_colour_is_cut_back_to_its_width():
+    """A red circle on a reddish wood floor: the grain (saturation 90, over the frame's
+    threshold of 40) joins it to a red rug beside the sheet, and the union is far wider
+    than a circle could be. Its rim cut at its own ink level parts circle and rug, and the
+    circle, a circle's width, is kept; the rug stays too wide."""
+    ellipse = drawn_ellipse(60, 80, 30, 10, 0) > 0
+    sat = np.full(ellipse.shape, 15, np.float32)
+    sat[70:90, 110:200] = 200  # the rug
+    sat[78:83, 60:110] = 90  # the wood's grain between them
+    sat[ellipse] = 200
+    sat = cv2.GaussianBlur(sat, (0, 0), 1.0).astype(np.uint8)
+    labels = np.where(sat >= 40, 1, 0).astype(np.uint8)
+
+    def narrow(stats, centroids):
+        return stats[:, 2] <= 80  # a circle here is at most 80 px wide
+
+    rim = RimCut(sat, np.zeros_like(sat), 0, (40.0,), 0.5)
+    args = dict(s_se_px=1, t_min_area_px=30, prefilter=narrow)
+    kept, _, dropped = find_colour_blobs(labels, ("red",), **args)
+    assert kept == []  # without the cut: one blob, too wide
+    assert dropped == 1
+    (circle,), _, _ = find_colour_blobs(labels, ("red",), rim=rim, **args)
+    assert abs(circle.blob.centroid_px[0] - 60) < 1.5
+    assert abs(circle.blob.area_px - ellipse.sum()) < 0.1 * ellipse.sum()
+
+
 def test_a_circle_touching_a_wide_dark_floor_is_judged_on_its_own_width():
     ellipse = drawn_ellipse(150, 80, 30, 12, 0) > 0
     labels = np.zeros(ellipse.shape, np.uint8)
