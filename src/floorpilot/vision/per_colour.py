@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -60,7 +61,7 @@ def colour_groupings(
     floor position) of path patterns the previous frame found; a pair at one of them is
     not checked again for a third circle."""
     rings, rejected = _rings(cands, frame, thr, config, camera, lenient)
-    paper_of = _paper_of(frame, thr, camera, config.detector.paper_min)
+    paper_of = _paper_of(frame, thr, camera, config)
     g, rg = group_metric(rings, config.patterns, config.detector, camera, paper_of)
     lone = _lone_large(rings, g, config, camera, grainy=thr.noisy)
     if lone:
@@ -277,14 +278,26 @@ def _partnered(
 
 
 def _paper_of(
-    frame: Image, thr: Thresholds, camera: CameraModel, paper_min: float
+    frame: Image, thr: Thresholds, camera: CameraModel, config: Config
 ) -> PaperShares | None:
     """The paper round rings in this frame (`verify.ring_paper_shares`), for the grouping to
     judge whether a triple's circles share a sheet; None where paper is not judged (as in
-    `verify.on_paper`: `paper_min` 0, or the frame's median brightness not measured)."""
-    if paper_min <= 0 or thr.median_v >= 255:
+    `verify.on_paper`: `paper_min` 0, or the frame's median brightness not measured). Each
+    ring is taken at least as large as its printed size: a far circle measured small
+    (0.037 m for 0.05) put its "paper" ring on its own ink and read as off the sheet."""
+    if config.detector.paper_min <= 0 or thr.median_v >= 255:
         return None
-    return functools.partial(ring_paper_shares, frame=frame, median_v=thr.median_v, camera=camera)
+    p = config.patterns
+    printed_m = {CircleSize.SMALL: p.small_diameter_m / 2, CircleSize.LARGE: p.large_diameter_m / 2}
+
+    def shares(rings: Sequence[Ring]) -> list[float | None]:
+        at_least = [
+            replace(r, radius_m=max(r.radius_m, printed_m.get(r.size, 0.0))) if r.size else r
+            for r in rings
+        ]
+        return ring_paper_shares(at_least, frame, thr.median_v, camera)
+
+    return shares
 
 
 def _printed(
