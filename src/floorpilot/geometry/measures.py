@@ -44,6 +44,10 @@ def wrap_angle_rad(angle_rad: float) -> float:
 
 
 def _xy(point: ArrayLike) -> tuple[float, float]:
+    if isinstance(point, tuple) and len(point) == 2:  # a ring's (x, y) floats: no array needed
+        x, y = point
+        if type(x) is float and type(y) is float:
+            return x, y
     arr = np.asarray(point, dtype=np.float64).reshape(-1)
     if arr.shape != (2,):
         raise ValueError(f"expected a floor point (x, y), got shape {np.shape(point)}")

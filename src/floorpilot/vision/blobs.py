@@ -83,10 +83,12 @@ class RimCut:
     enough for faint far circles sits near the floor: it inflates near blobs and joins
     circles in line. The floor level is the median strength in the blob's bounding-box
     corners (the paper round the ink), the ink level its 90th percentile; the cut is kept
-    when it is well above the frame's own threshold."""
+    when it is well above the frame's own threshold. A value colour's strength, darkness
+    (255 − V), is taken over each of its blobs' boxes only: most regions hold no value
+    colour's blob, and inverting the whole region's V was a pass over it for nothing."""
 
     saturation: Image  # the region's S channel: strength of hue colours
-    darkness: Image  # the region's 255 − V: strength of value colours
+    value: Image  # the region's V channel: 255 − V is the strength of value colours
     value_bits: int  # the colours whose strength is darkness
     current: tuple[float, ...]  # per colour the frame's threshold, in strength units
     level: float  # 0 = floor, 1 = ink
@@ -97,8 +99,10 @@ class RimCut:
         """The parts (mask, stats row in region pixels) of component `comp` (at x, y, colour
         k) above its cut; None to keep it as it is."""
         h, w = comp.shape
-        source = self.darkness if self.value_bits & (1 << k) else self.saturation
-        strength = source[y : y + h, x : x + w]
+        if self.value_bits & (1 << k):
+            strength = cv2.bitwise_not(self.value[y : y + h, x : x + w])
+        else:
+            strength = self.saturation[y : y + h, x : x + w]
         inside = comp > 0
         around, values = strength[~inside], strength[inside]
         if around.size < 8 or values.size == 0:

@@ -174,7 +174,7 @@ def refine(
         if det.rim_level > 0 and not thr.noisy:
             rim = RimCut(
                 hsv[..., 1],
-                cv2.bitwise_not(hsv[..., 2]),
+                hsv[..., 2],
                 thr.dark_bits,
                 current,
                 det.rim_level,
