@@ -123,7 +123,11 @@ def _pieces(
     mask: Image, x: int, y: int, t_min_area_px: int
 ) -> list[tuple[Image, NDArray[np.int32], NDArray[np.float64]]]:
     """The components of `mask` (a crop at x, y of its region) of at least T pixels: each
-    one's 0/1 crop, its stats row and centroid in region pixels."""
+    one's 0/1 crop, its stats row and centroid in region pixels; none where the whole mask
+    holds under T pixels (no component can have more), as for half the split colours and
+    a sixth of the rim cuts: no labelling then."""
+    if cv2.countNonZero(mask) < t_min_area_px:
+        return []
     n, labels, stats, centroids = components(mask)
     out = []
     for j in (np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1).tolist():

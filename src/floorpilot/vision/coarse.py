@@ -122,12 +122,19 @@ def merge_boxes(boxes: list[Box]) -> list[Box]:
     return merged
 
 
+_FEW_COMPONENTS = 16  # up to this many components are judged in plain floats
+
+
 def _size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
     """Drop components whose width cannot be a pattern circle's where they are."""
     p = config.patterns
+    lo_per_m, hi_per_m = 0.4 * p.small_diameter_m, 1.9 * p.large_diameter_m
 
     def ok(stats: NDArray[np.int32], centroids: NDArray[np.float64]) -> NDArray[np.bool_]:
         per_m = expected_width_px(centroids, camera)
+        if len(per_m) <= _FEW_COMPONENTS:  # the same comparisons in plain floats
+            pairs = zip(stats[:, 2].tolist(), per_m.tolist(), strict=True)
+            return np.array([lo_per_m * k - 2 <= w <= hi_per_m * k + 4 for w, k in pairs], bool)
         width = stats[:, 2].astype(np.float64)
         return np.asarray(
             (width >= 0.4 * p.small_diameter_m * per_m - 2)
