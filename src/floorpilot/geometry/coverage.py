@@ -145,45 +145,87 @@ def circle_image_bounds(
 ) -> CircleImageBounds | None:
     """`CircleImageBounds` of the circle `circle_image` would project, in plain floats (a
     few microseconds instead of the projection's array calls); None where the camera is no
-    homography of the floor (`CameraModel.floor_homography`)."""
+    homography of the floor (`CameraModel.floor_homography`). The nine points are written
+    out (`_SQUARE`, then `_DIAMOND`, each offset `d·r` as it was multiplied out): loops and
+    generators over them cost more than their arithmetic."""
     hom = camera.floor_homography
     if hom is None:
         return None
     (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = hom
     eps = _BOUND_SLACK
-    lo_u, lo_v = -0.5 + eps, -0.5 + eps
-    hi_u, hi_v = camera.width_px - 0.5 - eps, camera.height_px - 0.5 - eps
-
-    def pixel(x: float, y: float) -> tuple[float, float, float]:
-        w = h20 * x + h21 * y + h22
-        if w <= eps:
-            return math.nan, math.nan, w
-        return (h00 * x + h01 * y + h02) / w, (h10 * x + h11 * y + h12) / w, w
-
-    def area(points: list[tuple[float, float, float]]) -> float:
-        twice = 0.0
-        for (u0, v0, _), (u1, v1, _) in zip(points, points[1:] + points[:1], strict=True):
-            twice += u0 * v1 - v0 * u1
-        return 0.5 * abs(twice)
-
     r = diameter_m / 2
-    cu, cv, cw = pixel(forward_m, lateral_m)
+    cw = h20 * forward_m + h21 * lateral_m + h22
     if cw <= eps:  # behind, or too near the lens plane to tell
         off_view = cw < -eps
     else:
+        cu = (h00 * forward_m + h01 * lateral_m + h02) / cw
+        cv = (h10 * forward_m + h11 * lateral_m + h12) / cw
         off_view = not (
             -0.5 - 2 * eps <= cu <= camera.width_px - 0.5 + 2 * eps
             and -0.5 - 2 * eps <= cv <= camera.height_px - 0.5 + 2 * eps
         )
-    outer = [pixel(forward_m + dx * r, lateral_m + dy * r) for dx, dy in _SQUARE]
-    if not all(w > eps for _, _, w in outer):  # part of the square behind: nothing known
+    # the circumscribed square, corners in `_SQUARE`'s order: (+, +), (−, +), (−, −), (+, −)
+    xp, xm, yp, ym = forward_m + r, forward_m + -r, lateral_m + r, lateral_m + -r
+    w0 = h20 * xp + h21 * yp + h22
+    w1 = h20 * xm + h21 * yp + h22
+    w2 = h20 * xm + h21 * ym + h22
+    w3 = h20 * xp + h21 * ym + h22
+    if not (w0 > eps and w1 > eps and w2 > eps and w3 > eps):  # part of it behind
         return CircleImageBounds(off_view, False, 0.0, math.inf)
-    in_view = all(lo_u <= u <= hi_u and lo_v <= v <= hi_v for u, v, _ in outer)
-    inner = [pixel(forward_m + dx * r, lateral_m + dy * r) for dx, dy in _DIAMOND]
-    outer_px = area(outer)
-    return CircleImageBounds(
-        off_view, in_view, area(inner) * (1 - eps) - eps, outer_px * (1 + eps) + eps
+    u0, v0 = (h00 * xp + h01 * yp + h02) / w0, (h10 * xp + h11 * yp + h12) / w0
+    u1, v1 = (h00 * xm + h01 * yp + h02) / w1, (h10 * xm + h11 * yp + h12) / w1
+    u2, v2 = (h00 * xm + h01 * ym + h02) / w2, (h10 * xm + h11 * ym + h12) / w2
+    u3, v3 = (h00 * xp + h01 * ym + h02) / w3, (h10 * xp + h11 * ym + h12) / w3
+    lo_u, lo_v = -0.5 + eps, -0.5 + eps
+    hi_u, hi_v = camera.width_px - 0.5 - eps, camera.height_px - 0.5 - eps
+    in_view = (
+        lo_u <= u0 <= hi_u
+        and lo_v <= v0 <= hi_v
+        and lo_u <= u1 <= hi_u
+        and lo_v <= v1 <= hi_v
+        and lo_u <= u2 <= hi_u
+        and lo_v <= v2 <= hi_v
+        and lo_u <= u3 <= hi_u
+        and lo_v <= v3 <= hi_v
     )
+    # the inscribed square: rim points in `_DIAMOND`'s order, (+, 0), (0, +), (−, 0), (0, −)
+    zero = 0.0 * r
+    x0, y0 = forward_m + zero, lateral_m + zero
+    d0 = _pixel(hom, eps, xp, y0)
+    d1 = _pixel(hom, eps, x0, yp)
+    d2 = _pixel(hom, eps, xm, y0)
+    d3 = _pixel(hom, eps, x0, ym)
+    outer_px = _quad_area_px((u0, v0), (u1, v1), (u2, v2), (u3, v3))
+    inner_px = _quad_area_px(d0, d1, d2, d3)
+    return CircleImageBounds(
+        off_view, in_view, inner_px * (1 - eps) - eps, outer_px * (1 + eps) + eps
+    )
+
+
+def _pixel(
+    hom: tuple[tuple[float, float, float], ...], eps: float, x: float, y: float
+) -> tuple[float, float]:
+    """The pixel of floor point (x, y) through `hom`; NaN where it is behind the lens."""
+    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = hom
+    w = h20 * x + h21 * y + h22
+    if w <= eps:
+        return math.nan, math.nan
+    return (h00 * x + h01 * y + h02) / w, (h10 * x + h11 * y + h12) / w
+
+
+def _quad_area_px(
+    p0: tuple[float, float],
+    p1: tuple[float, float],
+    p2: tuple[float, float],
+    p3: tuple[float, float],
+) -> float:
+    """Shoelace area of the quadrilateral p0 p1 p2 p3, its terms summed in that order."""
+    twice = 0.0
+    twice += p0[0] * p1[1] - p0[1] * p1[0]
+    twice += p1[0] * p2[1] - p1[1] * p2[0]
+    twice += p2[0] * p3[1] - p2[1] * p3[0]
+    twice += p3[0] * p0[1] - p3[1] * p0[0]
+    return 0.5 * abs(twice)
 
 
 _SQUARE = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))  # round the circle, in order
