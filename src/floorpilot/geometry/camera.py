@@ -227,14 +227,15 @@ class CameraModel:
 
     def in_image(self, uv_px: FloatArray) -> NDArray[np.bool_]:
         """True for pixels on the sensor, edges included ([-0.5, W-0.5] × [-0.5, H-0.5])."""
-        u, v = uv_px[:, 0], uv_px[:, 1]
-        lo, eps = -0.5 - _EDGE_EPS_PX, _EDGE_EPS_PX
-        return (
-            (u >= lo)
-            & (u <= self.width_px - 0.5 + eps)
-            & (v >= lo)
-            & (v <= self.height_px - 0.5 + eps)
-        )
+        lo = -0.5 - _EDGE_EPS_PX
+        inside = (uv_px >= lo) & (uv_px <= self._far_edge_px)
+        return np.asarray(inside[:, 0] & inside[:, 1])
+
+    @cached_property
+    def _far_edge_px(self) -> FloatArray:
+        """The sensor's right and bottom edges with their rounding slack, for `in_image`."""
+        eps = _EDGE_EPS_PX
+        return np.array([self.width_px - 0.5 + eps, self.height_px - 0.5 + eps])
 
     # ---- pinhole ----------------------------------------------------------------------------
     def _pinhole_ground_to_pixel(self, xy: FloatArray) -> PixelPoints:
@@ -245,12 +246,20 @@ class CameraModel:
         z = cam[:, 2]
         behind = ~(z > 1e-12)
         any_behind = bool(behind.any())
+        distorted = self.has_distortion
+        if not distorted and not any_behind and np.isfinite(z).all():
+            # the usual case, with both columns at once: the same divisions, products
+            # (f·x is x·f) and sums, and the same tests of the sensor's edges
+            uv = cam[:, :2] / z[:, None]
+            uv *= self._focal_px
+            uv += self._centre_px
+            status = np.where(self.in_image(uv), _OK, _OUTSIDE)
+            return PixelPoints(uv_px=uv, status=status)
         if any_behind or not np.isfinite(z).all():
             with np.errstate(divide="ignore", invalid="ignore"):
                 x, y = cam[:, 0] / z, cam[:, 1] / z
-        else:  # the usual case: every point in front, nothing to silence
+        else:  # every point in front, nothing to silence
             x, y = cam[:, 0] / z, cam[:, 1] / z
-        distorted = self.has_distortion
         xd, yd = _distort(x, y, self.distortion) if distorted else (x, y)
         uv = np.empty((len(xy), 2))
         uv[:, 0] = self.fx_px * xd + self.cx_px
@@ -265,14 +274,13 @@ class CameraModel:
         return PixelPoints(uv_px=uv, status=status)
 
     def _pinhole_pixel_to_ground(self, uv: FloatArray) -> GroundPoints:
+        if not self.has_distortion:
+            return self._plain_pixel_to_ground(uv)
         xd = (uv[:, 0] - self.cx_px) / self.fx_px
         yd = (uv[:, 1] - self.cy_px) / self.fy_px
-        if self.has_distortion:
-            x, y, converged = _undistort(xd, yd, self.distortion)
-            # a solution beyond the lens model's reach is a wrong branch
-            converged &= (x * x + y * y) <= self._max_valid_radius2
-        else:  # `_undistort` without distortion, less its copies
-            x, y, converged = xd, yd, np.isfinite(xd) & np.isfinite(yd)
+        x, y, converged = _undistort(xd, yd, self.distortion)
+        # a solution beyond the lens model's reach is a wrong branch
+        converged &= (x * x + y * y) <= self._max_valid_radius2
         rays = np.column_stack([x, y, np.ones_like(x)]) @ self.rotation_world_from_camera.T
         down = -rays[:, 2]
         hits = down > 1e-12
@@ -292,6 +300,45 @@ class CameraModel:
         if not (all_hit and all_converged):
             xy[~hits | ~converged] = np.nan
         return GroundPoints(xy_m=xy, status=status)
+
+    def _plain_pixel_to_ground(self, uv: FloatArray) -> GroundPoints:
+        """`_pinhole_pixel_to_ground` without distortion, both columns at once: the same
+        differences and quotients, and the same ray matrix (n, 3) to rotate."""
+        n = len(uv)
+        normalised = np.empty((n, 3))
+        np.subtract(uv, self._centre_px, out=normalised[:, :2])
+        np.divide(normalised[:, :2], self._focal_px, out=normalised[:, :2])
+        normalised[:, 2] = 1.0
+        rays = normalised @ self.rotation_world_from_camera.T
+        down = -rays[:, 2]
+        hits = down > 1e-12
+        finite = np.isfinite(normalised)
+        converged = finite[:, 0] & finite[:, 1]
+        all_hit, all_converged = bool(hits.all()), bool(converged.all())
+        if all_hit:  # the usual case: every ray meets the floor
+            scale = self.height_m / down
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                scale = np.where(hits, self.height_m / down, np.nan)
+        xy = rays[:, :2] * scale[:, None]
+        status = np.where(self.in_image(uv), _OK, _OUTSIDE)
+        if not all_converged:
+            status[~converged] = ProjectionStatus.UNDISTORT_FAILED
+        if not all_hit:
+            status[~hits] = ProjectionStatus.ABOVE_HORIZON
+        if not (all_hit and all_converged):
+            xy[~hits | ~converged] = np.nan
+        return GroundPoints(xy_m=xy, status=status)
+
+    @cached_property
+    def _focal_px(self) -> FloatArray:
+        """(fx, fy), to scale both pixel columns at once."""
+        return np.array([self.fx_px, self.fy_px])
+
+    @cached_property
+    def _centre_px(self) -> FloatArray:
+        """(cx, cy), to shift both pixel columns at once."""
+        return np.array([self.cx_px, self.cy_px])
 
     @cached_property
     def _max_valid_radius2(self) -> float:
