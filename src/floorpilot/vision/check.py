@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from floorpilot.vision.result import FrameIssue
+from floorpilot.vision.segment import subsampled
 
 __all__ = ["check_frame"]
 
@@ -29,8 +30,9 @@ def check_frame(frame: Any) -> FrameIssue:
         return FrameIssue.BAD_SHAPE
     if frame.shape[0] < _MIN_SIDE_PX or frame.shape[1] < _MIN_SIDE_PX:
         return FrameIssue.TOO_SMALL
-    small = frame[::16, ::16]
-    mean = float(np.mean(cv2.cvtColor(np.ascontiguousarray(small), cv2.COLOR_BGR2GRAY)))
+    grey = cv2.cvtColor(subsampled(frame, 16), cv2.COLOR_BGR2GRAY)
+    # the exact integer sum over the count: what np.mean gives, as its sum is exact too
+    mean = float(cv2.sumElems(grey)[0]) / grey.size
     if mean < _DARK_V:
         return FrameIssue.TOO_DARK
     if mean > _BRIGHT_V:
