@@ -23,7 +23,6 @@ from floorpilot.vision.result import RejectedBlob
 from floorpilot.vision.segment import (
     Thresholds,
     adaptive_thresholds,
-    colour_mask,
     image_noise,
     label_image,
     subsampled,
@@ -69,7 +68,9 @@ def coarse_boxes(
     min_area = max(2, config.detector.t_min_area_px // 8)
     boxes: dict[str, list[Box]] = {}
     for name in thr.names:
-        mask = colour_mask(labels, coarse.bit(name))
+        # the colour's bit itself, not a 0/255 mask: counting, bounding and labelling read
+        # only which pixels are non-zero, and an AND is a seventh of a table lookup's time
+        mask = cv2.bitwise_and(labels, coarse.bit(name))  # type: ignore[call-overload]
         if cv2.countNonZero(mask) < min_area:
             continue  # no component could be large enough
         bx, by, bw, bh = cv2.boundingRect(mask)  # label only where this colour is
