@@ -282,24 +282,7 @@ class CameraModel:
         # a solution beyond the lens model's reach is a wrong branch
         converged &= (x * x + y * y) <= self._max_valid_radius2
         rays = np.column_stack([x, y, np.ones_like(x)]) @ self.rotation_world_from_camera.T
-        down = -rays[:, 2]
-        hits = down > 1e-12
-        all_hit = bool(hits.all())
-        if all_hit:  # the usual case: every ray meets the floor
-            scale = self.height_m / down
-        else:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                scale = np.where(hits, self.height_m / down, np.nan)
-        xy = rays[:, :2] * scale[:, None]
-        status = np.where(self.in_image(uv), _OK, _OUTSIDE)
-        all_converged = bool(converged.all())
-        if not all_converged:
-            status[~converged] = ProjectionStatus.UNDISTORT_FAILED
-        if not all_hit:
-            status[~hits] = ProjectionStatus.ABOVE_HORIZON
-        if not (all_hit and all_converged):
-            xy[~hits | ~converged] = np.nan
-        return GroundPoints(xy_m=xy, status=status)
+        return self._floor_hits(uv, rays, converged)
 
     def _plain_pixel_to_ground(self, uv: FloatArray) -> GroundPoints:
         """`_pinhole_pixel_to_ground` without distortion, both columns at once: the same
@@ -310,10 +293,16 @@ class CameraModel:
         np.divide(normalised[:, :2], self._focal_px, out=normalised[:, :2])
         normalised[:, 2] = 1.0
         rays = normalised @ self.rotation_world_from_camera.T
+        finite = np.isfinite(normalised)
+        return self._floor_hits(uv, rays, finite[:, 0] & finite[:, 1])
+
+    def _floor_hits(
+        self, uv: FloatArray, rays: FloatArray, converged: NDArray[np.bool_]
+    ) -> GroundPoints:
+        """Where the world-frame rays (n, 3) through the pixels `uv` meet the floor, and each
+        point's status (`converged`: the pixel's ray was found)."""
         down = -rays[:, 2]
         hits = down > 1e-12
-        finite = np.isfinite(normalised)
-        converged = finite[:, 0] & finite[:, 1]
         all_hit, all_converged = bool(hits.all()), bool(converged.all())
         if all_hit:  # the usual case: every ray meets the floor
             scale = self.height_m / down
