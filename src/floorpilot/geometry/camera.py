@@ -246,8 +246,9 @@ class CameraModel:
         z = cam[:, 2]
         behind = ~(z > 1e-12)
         any_behind = bool(behind.any())
+        all_finite = bool(np.isfinite(z).all())
         distorted = self.has_distortion
-        if not distorted and not any_behind and np.isfinite(z).all():
+        if not distorted and not any_behind and all_finite:
             # the usual case, with both columns at once: the same divisions, products
             # (f·x is x·f) and sums, and the same tests of the sensor's edges
             uv = cam[:, :2] / z[:, None]
@@ -255,7 +256,7 @@ class CameraModel:
             uv += self._centre_px
             status = np.where(self.in_image(uv), _OK, _OUTSIDE)
             return PixelPoints(uv_px=uv, status=status)
-        if any_behind or not np.isfinite(z).all():
+        if any_behind or not all_finite:
             with np.errstate(divide="ignore", invalid="ignore"):
                 x, y = cam[:, 0] / z, cam[:, 1] / z
         else:  # every point in front, nothing to silence

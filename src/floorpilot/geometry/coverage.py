@@ -30,6 +30,7 @@ __all__ = [
     "paper_model_error",
     "paper_model_error_markdown",
     "recommended_legs",
+    "unit_rim",
     "view_width_m",
 ]
 
@@ -76,8 +77,9 @@ class CircleImage:
 
 
 @functools.lru_cache(maxsize=8)
-def _unit_rim(rim_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """cos t and sin t round the rim (read-only, computed once per rim size)."""
+def unit_rim(rim_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """cos t and sin t at `rim_points` even steps round a circle from t = 0 (read-only,
+    computed once per size: the tables cost more than the points)."""
     t = np.linspace(0.0, math.tau, rim_points, endpoint=False)
     cos_t, sin_t = np.cos(t), np.sin(t)
     cos_t.setflags(write=False)
@@ -88,7 +90,7 @@ def _unit_rim(rim_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]
 def floor_rim_m(x_m: float, y_m: float, radius_m: float, n: int) -> NDArray[np.float64]:
     """`n` points, (n, 2), evenly round the floor circle of `radius_m` about (x_m, y_m),
     counter-clockwise from +x."""
-    cos_t, sin_t = _unit_rim(n)
+    cos_t, sin_t = unit_rim(n)
     return np.column_stack([x_m + radius_m * cos_t, y_m + radius_m * sin_t])
 
 
@@ -146,8 +148,9 @@ def circle_image_bounds(
     """`CircleImageBounds` of the circle `circle_image` would project, in plain floats (a
     few microseconds instead of the projection's array calls); None where the camera is no
     homography of the floor (`CameraModel.floor_homography`). The nine points are written
-    out (`_SQUARE`, then `_DIAMOND`, each offset `d·r` as it was multiplied out): loops and
-    generators over them cost more than their arithmetic."""
+    out (the centre, the circumscribed square's corners, the rim points at t = k·π/2, each
+    offset as ±r or 0.0·r multiplied out): loops and generators over them cost more than
+    their arithmetic."""
     hom = camera.floor_homography
     if hom is None:
         return None
@@ -164,7 +167,7 @@ def circle_image_bounds(
             -0.5 - 2 * eps <= cu <= camera.width_px - 0.5 + 2 * eps
             and -0.5 - 2 * eps <= cv <= camera.height_px - 0.5 + 2 * eps
         )
-    # the circumscribed square, corners in `_SQUARE`'s order: (+, +), (−, +), (−, −), (+, −)
+    # the circumscribed square, its corners in order round it: (+, +), (−, +), (−, −), (+, −)
     xp, xm, yp, ym = forward_m + r, forward_m + -r, lateral_m + r, lateral_m + -r
     w0 = h20 * xp + h21 * yp + h22
     w1 = h20 * xm + h21 * yp + h22
@@ -188,7 +191,7 @@ def circle_image_bounds(
         and lo_u <= u3 <= hi_u
         and lo_v <= v3 <= hi_v
     )
-    # the inscribed square: rim points in `_DIAMOND`'s order, (+, 0), (0, +), (−, 0), (0, −)
+    # the inscribed square: the rim points at t = k·π/2, (+, 0), (0, +), (−, 0), (0, −)
     zero = 0.0 * r
     x0, y0 = forward_m + zero, lateral_m + zero
     d0 = _pixel(hom, eps, xp, y0)
@@ -226,10 +229,6 @@ def _quad_area_px(
     twice += p2[0] * p3[1] - p2[1] * p3[0]
     twice += p3[0] * p0[1] - p3[1] * p0[0]
     return 0.5 * abs(twice)
-
-
-_SQUARE = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))  # round the circle, in order
-_DIAMOND = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # rim points at t = k·π/2
 
 
 @dataclass(frozen=True)

@@ -137,10 +137,7 @@ def _size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
             pairs = zip(stats[:, 2].tolist(), per_m.tolist(), strict=True)
             return np.array([lo_per_m * k - 2 <= w <= hi_per_m * k + 4 for w, k in pairs], bool)
         width = stats[:, 2].astype(np.float64)
-        return np.asarray(
-            (width >= 0.4 * p.small_diameter_m * per_m - 2)
-            & (width <= 1.9 * p.large_diameter_m * per_m + 4)
-        )
+        return np.asarray((width >= lo_per_m * per_m - 2) & (width <= hi_per_m * per_m + 4))
 
     return ok
 

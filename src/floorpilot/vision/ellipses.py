@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorpilot.geometry.camera import CameraModel
+from floorpilot.geometry.coverage import unit_rim
 from floorpilot.vision.blobs import BlobCandidate
 from floorpilot.vision.result import Blob
 
@@ -40,17 +40,6 @@ __all__ = [
 F64 = NDArray[np.float64]
 
 
-@functools.lru_cache(maxsize=8)
-def _unit_circle(n: int) -> tuple[F64, F64]:
-    """cos t and sin t at `n` even steps round the circle (read-only, computed once per n:
-    the tables cost more than the points)."""
-    t = np.linspace(0.0, math.tau, n, endpoint=False)
-    cos_t, sin_t = np.cos(t), np.sin(t)
-    cos_t.setflags(write=False)
-    sin_t.setflags(write=False)
-    return cos_t, sin_t
-
-
 def ellipse_points_px(blob: Blob, n: int = 24) -> F64:
     """`n` points on the blob's moment ellipse, (n, 2) pixels."""
     rim: F64 = ellipse_rims_px([blob], n)[0]
@@ -60,7 +49,7 @@ def ellipse_points_px(blob: Blob, n: int = 24) -> F64:
 def ellipse_rims_px(blobs: Sequence[Blob], n: int = 24) -> F64:
     """`ellipse_points_px` of many blobs at once, (M, n, 2) pixels: each element is the same
     arithmetic, in the same order, as one blob's."""
-    cos_t, sin_t = _unit_circle(n)
+    cos_t, sin_t = unit_rim(n)
     per_blob = np.array(
         [
             (

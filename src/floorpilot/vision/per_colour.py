@@ -29,10 +29,11 @@ from floorpilot.vision.group import Grouping, PaperShares, Ring, group_metric, i
 from floorpilot.vision.mixture import ink_line, remix
 from floorpilot.vision.partner import find_partners
 from floorpilot.vision.result import BlobRejection, GroupRejection, RejectedBlob, RejectedGroup
-from floorpilot.vision.segment import Thresholds, label_image, to_hsv
+from floorpilot.vision.segment import Thresholds
 from floorpilot.vision.split import split_merged, split_rows
 from floorpilot.vision.tracking import KnownPaths, is_known_path
 from floorpilot.vision.verify import (
+    colour_ink,
     complete_triples,
     cut_circles_fill,
     looks_like_paper,
@@ -171,8 +172,7 @@ def _faded_major_px(
     wu0, wv0 = max(0, u0 - pad_u), max(0, v0 - pad_v)
     wu1, wv1 = min(w - 1, u1 + pad_u), min(h - 1, v1 + pad_v)
     crop = np.ascontiguousarray(frame[wv0 : wv1 + 1, wu0 : wu1 + 1])
-    thr = lenient()
-    ink = ((label_image(to_hsv(crop), thr) & thr.bit(b.colour)) > 0).astype(np.uint8)
+    ink = colour_ink(lenient(), b.colour)(crop).astype(np.uint8)
     n, labels, stats, _ = components(ink)
     inside = np.zeros(ink.shape, bool)
     inside[v0 - wv0 : v1 - wv0 + 1, u0 - wu0 : u1 - wu0 + 1] = cand.mask > 0
