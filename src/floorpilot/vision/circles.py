@@ -23,9 +23,8 @@ from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import BlobCandidate, reclose
 from floorpilot.vision.ellipses import (
     ellipse_deviations_px,
-    ellipse_rims_px,
-    fit_circles,
     fit_floor_circle,
+    floor_circles,
 )
 from floorpilot.vision.group import Ring
 from floorpilot.vision.result import Blob, BlobRejection
@@ -229,9 +228,7 @@ def rings_of(
             shaped.append(i)
             overlaps.append(math.exp(-((deviation / allowed) ** 2) / 2))
         if shaped:
-            rims = ellipse_rims_px([cands[i].blob for i in shaped])
-            ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
-            centres, radii, residuals = fit_circles(ground)
+            centres, radii, residuals = floor_circles([cands[i].blob for i in shaped], camera)
             scale = dict(zip(whole, per_m.tolist(), strict=True))
             for k, i in enumerate(shaped):
                 centre = (float(centres[k, 0]), float(centres[k, 1]))

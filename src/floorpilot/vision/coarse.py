@@ -164,10 +164,7 @@ def refine(
     colour_boxes = [(thr.bit(name), b) for name, bs in boxes.items() for b in bs]
     prefilter = _size_prefilter(camera, config)
     weak_bits = thr.dark_bits | thr.extra_bits if thr.noisy else 0
-    current = tuple(
-        255.0 - g if thr.dark_bits & thr.bit(name) else float(s)
-        for name, s, g in zip(thr.names, thr.s_min, thr.v_gate, strict=True)
-    )
+    current = thr.strengths
     found: dict[str, list[BlobCandidate]] = {}
     rejected: list[RejectedBlob] = []
     for u0, v0, u1, v1 in regions:

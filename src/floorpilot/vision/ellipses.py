@@ -35,6 +35,7 @@ __all__ = [
     "fit_circle",
     "fit_circles",
     "fit_floor_circle",
+    "floor_circles",
 ]
 
 F64 = NDArray[np.float64]
@@ -138,6 +139,15 @@ def fit_circle(points: F64) -> tuple[tuple[float, float], float, float]:
     r = math.sqrt(max(sol[2] + cx * cx + cy * cy, 0.0))
     residual = float(np.sqrt(np.mean((np.hypot(u - cx, v - cy) - r) ** 2)))
     return (float(cx + mx), float(cy + my)), r, residual
+
+
+def floor_circles(blobs: Sequence[Blob], camera: CameraModel) -> tuple[F64, F64, F64]:
+    """The floor circles of whole blobs, perspective-correct: each blob's moment-ellipse rim
+    back-projected onto the floor and fitted with a circle (`fit_circles`): centres (N, 2),
+    radii and residuals, metres."""
+    rims = ellipse_rims_px(blobs)
+    ground = camera.pixel_to_ground(rims.reshape(-1, 2)).xy_m.reshape(rims.shape)
+    return fit_circles(ground)
 
 
 def fit_circles(points: F64) -> tuple[F64, F64, F64]:

@@ -32,7 +32,7 @@ from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.result import Blob, GroupRejection, RejectedGroup
 
-__all__ = ["Grouping", "PaperShares", "Ring", "group_metric", "group_paper"]
+__all__ = ["Grouping", "PaperShares", "Ring", "group_metric", "group_paper", "known_score"]
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,75 @@ def _size_score(r: Ring, patterns: PatternsConfig) -> float:
     """How well the ring's floor radius matches its size class (1 exact, falling off by 25 %)."""
     d = patterns.large_diameter_m if r.size is CircleSize.LARGE else patterns.small_diameter_m
     return math.exp(-(((r.radius_m - d / 2) / (0.25 * d / 2)) ** 2))
+
+
+def _in_line(a: Ring, m: Ring, b: Ring) -> bool:
+    """Whether a and b lie on opposite sides of m, in line on the floor (within about 20°)."""
+    va = np.subtract(a.ground_m, m.ground_m)
+    vb = np.subtract(b.ground_m, m.ground_m)
+    return float(np.dot(va, vb) / (np.linalg.norm(va) * np.linalg.norm(vb))) <= -0.94
+
+
+def _triple_score(a: Ring, m: Ring, b: Ring, patterns: PatternsConfig, tol: float) -> float:
+    """Score of a home or destination a–m–b: spacings, shape fits and sizes, geometric mean."""
+    sp = patterns.spacing_m
+    product = (
+        _spacing_score(_dist(a, m), sp, tol)
+        * _spacing_score(_dist(b, m), sp, tol)
+        * a.fit
+        * m.fit
+        * b.fit
+        * _size_score(a, patterns)
+        * _size_score(m, patterns)
+        * _size_score(b, patterns)
+    )
+    return float(product ** (1 / 3))
+
+
+def _pair_score(small: Ring, large: Ring, patterns: PatternsConfig, tol: float) -> float:
+    """Score of a path pair (before a partial pair's discount): spacing, fits and sizes."""
+    sizes = _size_score(small, patterns) * _size_score(large, patterns)
+    d = _dist(small, large)
+    product = _spacing_score(d, patterns.spacing_m, tol) * small.fit * large.fit * sizes
+    return float(product**0.5)
+
+
+_PARTIAL_DISCOUNT = 0.8  # a pair that could be a home or destination cut off by the view
+
+
+def known_score(
+    kind: PatternKind,
+    rings: tuple[Ring, ...],
+    patterns: PatternsConfig,
+    detector: DetectorConfig,
+    partial: bool = False,
+) -> float | None:
+    """The score `group_metric` gives rings already known to be a pattern of `kind` (path:
+    small, large; home, destination: tail, middle, head), or None when they no longer pass
+    its tests (size classes, spacing, line, size difference, least score)."""
+    sp, tol = patterns.spacing_m, detector.spacing_tolerance
+    want = _CLASSES[kind]
+    if len(rings) != len(want) or any(r.size is not z for r, z in zip(rings, want, strict=True)):
+        return None
+    if any(abs(_dist(a, b) - sp) > tol * sp for a, b in itertools.pairwise(rings)):
+        return None
+    if not all(_sizes_differ(a, b, patterns) for a, b in itertools.pairwise(rings)):
+        return None
+    if kind is PatternKind.PATH:
+        score = _pair_score(rings[0], rings[1], patterns, tol)
+        score *= _PARTIAL_DISCOUNT if partial else 1.0
+    elif _in_line(rings[0], rings[1], rings[2]):
+        score = _triple_score(rings[0], rings[1], rings[2], patterns, tol)
+    else:
+        return None
+    return score if score >= detector.min_score else None
+
+
+_CLASSES = {
+    PatternKind.PATH: (CircleSize.SMALL, CircleSize.LARGE),
+    PatternKind.HOME: (CircleSize.SMALL, CircleSize.LARGE, CircleSize.SMALL),
+    PatternKind.DESTINATION: (CircleSize.LARGE, CircleSize.SMALL, CircleSize.LARGE),
+}
 
 
 _RATIO_FLOOR = 0.65  # least large/small floor radius ratio, as a share of the printed one
@@ -166,10 +235,7 @@ def group_metric(
         for m in middle:
             partners = [e for e in ends if near(_dist(e, m))]
             for a, b in itertools.combinations(partners, 2):
-                va = np.subtract(a.ground_m, m.ground_m)
-                vb = np.subtract(b.ground_m, m.ground_m)
-                cos = float(np.dot(va, vb) / (np.linalg.norm(va) * np.linalg.norm(vb)))
-                if cos > -0.94:
+                if not _in_line(a, m, b):
                     reject((a, m, b), GroupRejection.NOT_IN_LINE)
                     continue
                 if not (_sizes_differ(a, m, patterns) and _sizes_differ(b, m, patterns)):
@@ -178,16 +244,7 @@ def group_metric(
                 if paper_of is not None and _off_sheet(paper_of((a, m, b))):
                     reject((a, m, b), GroupRejection.OFF_SHEET)
                     continue
-                s = (
-                    _spacing_score(_dist(a, m), sp, tol)
-                    * _spacing_score(_dist(b, m), sp, tol)
-                    * a.fit
-                    * m.fit
-                    * b.fit
-                    * _size_score(a, patterns)
-                    * _size_score(m, patterns)
-                    * _size_score(b, patterns)
-                ) ** (1 / 3)
+                s = _triple_score(a, m, b, patterns, tol)
                 tail, head = (a, b) if _range(a) <= _range(b) else (b, a)
                 cands.append((3, s, Grouping(kind, colour, (tail, m, head), None, s)))
     for s_ring, l_ring in itertools.product(small, large):
@@ -199,15 +256,14 @@ def group_metric(
         if not _sizes_differ(s_ring, l_ring, patterns):
             reject((s_ring, l_ring), GroupRejection.SIZES)
             continue
-        sizes = _size_score(s_ring, patterns) * _size_score(l_ring, patterns)
-        score = (_spacing_score(d, sp, tol) * s_ring.fit * l_ring.fit * sizes) ** 0.5
+        score = _pair_score(s_ring, l_ring, patterns, tol)
         t_px = detector.t_min_area_px
         partial = not (
             _third_seen(s_ring, l_ring, patterns.small_diameter_m, camera, t_px)  # home's
             and _third_seen(l_ring, s_ring, patterns.large_diameter_m, camera, t_px)  # dest.
         )
         if partial:
-            score *= 0.8  # could be a home or destination whose third circle is out of view
+            score *= _PARTIAL_DISCOUNT  # a home or destination's third circle may be out of view
         direction = Travel.OUTBOUND if _range(s_ring) < _range(l_ring) else Travel.INBOUND
         path = Grouping(PatternKind.PATH, colour, (s_ring, l_ring), direction, score, partial)
         cands.append((2, score, path))

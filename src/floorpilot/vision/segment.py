@@ -31,7 +31,9 @@ __all__ = [
     "Thresholds",
     "adaptive_thresholds",
     "close_mask",
+    "colour_in_ranges",
     "colour_mask",
+    "colour_ranges",
     "image_noise",
     "is_noisy",
     "label_image",
@@ -65,6 +67,15 @@ class Thresholds:
 
     def bit(self, colour: str) -> int:
         return 1 << self.names.index(colour)
+
+    @property
+    def strengths(self) -> tuple[float, ...]:
+        """Per colour, its threshold in strength units: S for a hue colour, 255 − V (its
+        darkness) for one segmented by value (`blobs.RimCut`)."""
+        return tuple(
+            255.0 - g if self.dark_bits & (1 << k) else float(s)
+            for k, (s, g) in enumerate(zip(self.s_min, self.v_gate, strict=True))
+        )
 
 
 # Hue colours need V of at least this fraction of the frame's median: darker pixels' hue and
@@ -272,6 +283,41 @@ def label_image(hsv: Image, thresholds: Thresholds) -> Image:
     looked = cv2.LUT(hsv, thresholds.lut)
     both = cv2.bitwise_and(looked[..., 0], looked[..., 1])
     return cv2.bitwise_and(both, looked[..., 2], dst=both)
+
+
+HsvRange = tuple[tuple[int, int, int], tuple[int, int, int]]  # inclusive (lo, hi) per channel
+
+
+def colour_ranges(thresholds: Thresholds, colour: str) -> list[HsvRange] | None:
+    """The HSV boxes whose union is where `colour` passes `label_image`: one per run of its
+    hue band (two where it wraps round 0, as red's does) with its S and V ranges; [] where
+    nothing can pass, None where its S or V set is not one range (then `label_image`)."""
+    bit = thresholds.bit(colour)
+    table = (thresholds.lut.reshape(256, 3) & bit) > 0
+    runs = [_runs(table[:, c]) for c in range(3)]
+    if not all(runs):
+        return []
+    if len(runs[1]) > 1 or len(runs[2]) > 1:
+        return None
+    (s0, s1), (v0, v1) = runs[1][0], runs[2][0]
+    return [((h0, s0, v0), (h1, s1, v1)) for h0, h1 in runs[0]]
+
+
+def _runs(on: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """The inclusive (first, last) index of each run of True in `on`."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], on.astype(np.int8), [0]))))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def colour_in_ranges(hsv: Image, ranges: list[HsvRange]) -> Image:
+    """uint8 mask, 255 where a pixel of `hsv` is in any of the boxes of `colour_ranges`: one
+    colour's `label_image` bit, in one or two range tests instead of three table lookups."""
+    if not ranges:
+        return np.zeros(hsv.shape[:2], np.uint8)
+    mask: Image = cv2.inRange(hsv, *ranges[0])
+    for lo, hi in ranges[1:]:
+        mask = cv2.bitwise_or(mask, cv2.inRange(hsv, lo, hi))
+    return mask
 
 
 @functools.lru_cache(maxsize=64)

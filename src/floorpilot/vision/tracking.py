@@ -1,10 +1,13 @@
 """Tracking between frames: search only round the previous frame's circles (the WhyCon idea).
 
-The regions are the previous circles' boxes padded by `_TRACK_PAD_PX` or a third of the
-circle's size, searched with the previous frame's thresholds. The caller searches the whole
-frame instead when tracking loses a previous pattern or a circle reaches the border of the
-region it was found in. A path pair where the previous frame had a path of its colour
-(`is_known_path`) is not checked for a third circle again.
+First each previous circle is looked for in a small window round it (`follow`); a pattern
+whose circles are not all found so (joined to another circle, cut by the window, grainy
+frames) is searched for in the regions round its circles: its circles' boxes padded by
+`_TRACK_PAD_PX` or a third of the circle's size, segmented in full with the previous frame's
+thresholds. The caller searches the whole frame instead when that loses a previous pattern,
+or a circle reaches the border of the region it was found in. A path pair where the
+previous frame had a path of its colour (`is_known_path`) is not checked for a third circle
+again.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import PatternKind
 from floorpilot.vision.coarse import Box, merge_boxes, search_regions
+from floorpilot.vision.follow import follow
 from floorpilot.vision.group import Grouping
 from floorpilot.vision.result import FrameResult
 from floorpilot.vision.segment import Thresholds
@@ -45,8 +49,37 @@ def detect_tracked(
     previous: FrameResult,
     search: RegionSearch,
 ) -> FrameResult | None:
-    """Search (with `search`) around the previous patterns only; None when that loses any
-    of them."""
+    """The previous patterns found again: each circle where it was (`follow.follow`), and
+    the patterns that loses searched for (with `search`) round where they were; None when
+    that loses any of them too."""
+    h, w = frame.shape[:2]
+    followed = follow(frame, config, camera, previous)
+    found, lost = (followed.found, followed.lost) if followed else ((), previous.patterns)
+    if not lost:
+        return FrameResult(
+            w,
+            h,
+            "floorpilot",
+            tuple(sorted(found, key=lambda p: p.d_l_m)),
+            tracked=True,
+            since_full=previous.since_full + 1,
+            thresholds=previous.thresholds,
+        )
+    rest = _search_round(frame, config, camera, replace(previous, patterns=lost), search)
+    if rest is None or not found:
+        return rest
+    return replace(rest, patterns=tuple(sorted(found + rest.patterns, key=lambda p: p.d_l_m)))
+
+
+def _search_round(
+    frame: Image,
+    config: Config,
+    camera: CameraModel,
+    previous: FrameResult,
+    search: RegionSearch,
+) -> FrameResult | None:
+    """Search (with `search`) round the previous patterns only; None when that loses any of
+    them or finds another."""
     h, w = frame.shape[:2]
     boxes: dict[str, list[Box]] = {}
     for p in previous.patterns:

@@ -1,0 +1,195 @@
+"""Tracking's fast path: each previous circle found again round where it was."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import floorpilot.vision.pipeline as pipeline
+from floorpilot.config import load_config
+from floorpilot.geometry.camera import CameraModel
+from floorpilot.sim.render import Renderer, RenderOptions
+from floorpilot.sim.site import Pose
+from floorpilot.sim.world import generate_site_seeded
+from floorpilot.vision import detect
+from floorpilot.vision.follow import follow
+from floorpilot.vision.segment import (
+    colour_in_ranges,
+    colour_ranges,
+    label_image,
+    thresholds_from,
+)
+
+GOLDEN = Path(__file__).resolve().parents[1] / "sim" / "golden"
+CFG = load_config()
+CAMERA = CameraModel.from_config(CFG.camera)
+
+
+def _golden(name: str) -> np.ndarray:
+    return cv2.imread(str(GOLDEN / f"{name}.jpg"))
+
+
+def _match(found, full):
+    """Each pattern of `found` with the pattern of `full` of its kind and colour nearest it."""
+    return [
+        (
+            p,
+            min(
+                (q for q in full if (q.kind, q.colour) == (p.kind, p.colour)),
+                key=lambda q: math.dist(q.position_m, p.position_m),
+            ),
+        )
+        for p in found
+    ]
+
+
+def test_the_same_frame_gives_the_same_patterns_back():
+    image = _golden("clean_full")
+    full = detect(image, CFG)
+    followed = follow(image, CFG, CAMERA, full)
+    assert followed is not None
+    assert len(followed.found) >= 2  # the near home and path at least
+    assert len(followed.found) + len(followed.lost) == len(full.patterns)
+    assert all(p in full.patterns for p in followed.lost)  # as they were
+    for a, b in _match(followed.found, full.patterns):
+        assert a.direction is b.direction
+        assert math.dist(a.position_m, b.position_m) < 0.002  # measured the same way
+        for ca, cb in zip(a.circles, b.circles, strict=True):
+            assert np.abs(np.subtract(ca.bbox_px, cb.bbox_px)).max() <= 1
+            assert ca.fit == cb.fit  # the shape fit of the search that found it
+
+
+def test_detect_with_previous_follows_and_searches_round_the_rest():
+    image = _golden("clean_full")
+    full = detect(image, CFG)
+    followed = follow(image, CFG, CAMERA, full)
+    assert followed is not None
+    assert followed.lost  # far partial pairs joined in its window: searched in full
+    tracked = detect(image, CFG, previous=full)
+    assert tracked.tracked
+    assert tracked.since_full == 1
+    assert sorted((p.kind, p.colour) for p in tracked.patterns) == sorted(
+        (p.kind, p.colour) for p in full.patterns
+    )
+    for p in followed.found:
+        assert p in tracked.patterns
+
+
+def _route_scene(step_m: float, turn_deg: float) -> tuple[np.ndarray, np.ndarray, object]:
+    """Two frames of a seeded site, 1.2 m behind a path pattern and then `step_m` nearer and
+    turned by `turn_deg`, and the second frame's truth."""
+    cfg = load_config(None, {"simulator.seed": 5, "simulator.routes": 1})
+    site = generate_site_seeded(cfg)
+    renderer = Renderer(site, CameraModel.from_config(cfg.camera), options=RenderOptions())
+    p = site.routes[0].patterns[2]
+    x, y = p.reference.centre_m
+    ax, ay = p.pose.axis
+    heading = math.atan2(ay, ax)
+    first = Pose(x - 1.2 * ax, y - 1.2 * ay, heading)
+    second = Pose(
+        first.x_m + step_m * ax, first.y_m + step_m * ay, heading + math.radians(turn_deg)
+    )
+    rng = np.random.default_rng(5)
+    a = renderer.render(first, 0.0, 400.0, rng)
+    b = renderer.render(second, 0.0, 400.0, rng)
+    return a.image, b.image, b.truth
+
+
+def test_a_step_forward_is_followed_as_a_whole_search_measures_it():
+    before, after, truth = _route_scene(0.04, 0.8)
+    first = detect(before, CFG)
+    assert first.patterns
+    followed = follow(after, CFG, CAMERA, first)
+    assert followed is not None
+    assert followed.found
+    whole = detect(after, CFG)
+    for a, b in _match(followed.found, whole.patterns):
+        assert math.dist(a.position_m, b.position_m) < 0.005
+        assert a.direction is b.direction
+    for p in followed.found:  # and against the ground truth
+        assert any(
+            p.colour == t.route and math.dist(p.position_m, t.robot_xy_m) < 0.03
+            for t in truth.patterns
+        )
+
+
+def test_a_lost_circle_loses_its_pattern_and_detect_searches_again():
+    image = _golden("clean_full")
+    full = detect(image, CFG)
+    nearest = full.patterns[0]
+    u0, v0, u1, v1 = nearest.circles[1].bbox_px
+    painted = image.copy()
+    painted[v0 - 2 : v1 + 3, u0 - 2 : u1 + 3] = np.median(image[v0 - 8 : v0 - 4], axis=(0, 1))
+    followed = follow(painted, CFG, CAMERA, full)
+    assert followed is not None
+    assert nearest in followed.lost
+    assert nearest not in followed.found
+    again = detect(painted, CFG, previous=full)
+    assert not again.tracked  # the region search found it gone too: the whole frame
+
+
+def test_a_view_moved_beyond_the_windows_loses_every_pattern():
+    image = _golden("clean_full")
+    full = detect(image, CFG)
+    moved = cv2.warpAffine(
+        image, np.float32([[1, 0, 45], [0, 1, 0]]), (640, 480), borderMode=cv2.BORDER_REPLICATE
+    )
+    followed = follow(moved, CFG, CAMERA, full)
+    assert followed is not None
+    assert followed.found == ()
+    assert followed.lost == full.patterns
+
+
+def test_frames_it_does_not_follow():
+    image = _golden("harsh_bright")
+    full = detect(image, CFG)
+    assert follow(image, CFG, CAMERA, replace(full, thresholds=None)) is None
+    smaller = cv2.resize(image, (320, 240))
+    assert follow(smaller, CFG, CAMERA, full) is None  # another camera size: search again
+    only = pipeline._restrict_colours(CFG, ("green",))
+    assert {p.colour for p in full.patterns} - {"green"}
+    followed = follow(image, only, CAMERA, full)
+    assert followed is not None
+    assert {p.colour for p in followed.found} <= {"green"}  # no colour it no longer seeks
+    assert [p for p in followed.lost if p.colour != "green"] == [
+        p for p in full.patterns if p.colour != "green"
+    ]
+
+
+def test_a_grainy_frame_is_not_followed():
+    image = _golden("clean_dark")
+    full = detect(image, CFG)
+    assert full.thresholds is not None
+    if not full.thresholds.noisy:
+        pytest.skip("the golden dark frame is not grainy")
+    assert follow(image, CFG, CAMERA, full) is None
+
+
+colour_names = tuple(CFG.patterns.colours)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.integers(0, 120), min_size=len(colour_names), max_size=len(colour_names)),
+    st.lists(st.integers(0, 200), min_size=len(colour_names), max_size=len(colour_names)),
+    st.floats(0.5, 1.6),
+    st.integers(0, 2**32 - 1),
+)
+def test_colour_ranges_pass_exactly_the_label_images_pixels(s_min, v_gate, band, seed):
+    thr = thresholds_from(CFG.patterns.colours, s_min, v_gate, band)
+    rng = np.random.default_rng(seed)
+    hsv = rng.integers(0, 256, (24, 32, 3), dtype=np.uint8)
+    hsv[..., 0] %= 180
+    labels = label_image(hsv, thr)
+    for name in colour_names:
+        ranges = colour_ranges(thr, name)
+        assert ranges is not None
+        want = np.where(labels & thr.bit(name), 255, 0).astype(np.uint8)
+        assert np.array_equal(colour_in_ranges(hsv, ranges), want), name
