@@ -163,13 +163,16 @@ def test_frames_it_does_not_follow():
     ]
 
 
-def test_a_grainy_frame_is_not_followed():
+def test_a_grainy_frame_is_followed_as_a_whole_search_measures_it():
     image = _golden("clean_dark")
     full = detect(image, CFG)
     assert full.thresholds is not None
-    if not full.thresholds.noisy:
-        pytest.skip("the golden dark frame is not grainy")
-    assert follow(image, CFG, CAMERA, full) is None
+    assert full.thresholds.noisy  # high gain: the whole search adds weak bits and recloses
+    followed = follow(image, CFG, CAMERA, full)
+    assert followed is not None
+    assert followed.found
+    for a, b in _match(followed.found, full.patterns):
+        assert math.dist(a.position_m, b.position_m) < 0.01 * b.d_l_m
 
 
 colour_names = tuple(CFG.patterns.colours)
@@ -193,3 +196,46 @@ def test_colour_ranges_pass_exactly_the_label_images_pixels(s_min, v_gate, band,
         assert ranges is not None
         want = np.where(labels & thr.bit(name), 255, 0).astype(np.uint8)
         assert np.array_equal(colour_in_ranges(hsv, ranges), want), name
+
+
+def _drawn_pair() -> tuple[np.ndarray, object]:
+    """A far black path pair seen end-on on paper, its two flat ellipses joined by a grey
+    seam (blur across the paper between them), and the pattern a search found there."""
+    from floorpilot.geometry.measures import Travel
+    from floorpilot.patterns.layout import CircleSize, PatternKind
+    from floorpilot.vision.result import DetectedCircle, DetectedPattern
+
+    image = np.full((480, 640, 3), 225, np.uint8)
+    cv2.ellipse(image, (320, 240), (20, 3), 0, 0, 360, (25, 25, 25), -1)  # large
+    cv2.ellipse(image, (320, 233), (10, 2), 0, 0, 360, (25, 25, 25), -1)  # small
+    image[236, 314:327] = 105  # the seam: dark enough to join them, weaker than the ink
+
+    def circle(size, centre, half_axes):
+        (cu, cv), (a, b) = centre, half_axes
+        box = (int(cu) - a, int(cv) - b, int(cu) + a, int(cv) + b)
+        return DetectedCircle(size, "black", centre, box, (2.0 * a, 2.0 * b), (0.0, 0.0), 0, 0.9)
+
+    small = circle(CircleSize.SMALL, (320.0, 233.0), (10, 2))
+    large = circle(CircleSize.LARGE, (320.0, 240.0), (20, 3))
+    p = DetectedPattern(
+        PatternKind.PATH, "black", Travel.INBOUND, (small, large), (4.0, 0.0), 4.0, 0, 0, 0, 0.5
+    )
+    return image, p
+
+
+def test_a_joined_far_pair_is_split_back_into_its_two_circles():
+    from floorpilot.vision.follow import _Look
+
+    image, p = _drawn_pair()
+    thr = thresholds_from(CFG.patterns.colours, [60] * len(colour_names), [120] * len(colour_names))
+    ranges = colour_ranges(thr, "black")
+    assert ranges is not None
+    ink = colour_in_ranges(cv2.cvtColor(image, cv2.COLOR_BGR2HSV), ranges)
+    assert cv2.connectedComponents(ink)[0] == 2  # one blob: the pair and its seam
+    look = _Look(image, thr, ranges, CFG, (640, 480))
+    assert all(look.circle(c) is None for c in p.circles)  # neither is found alone
+    parts = look.pair(p)
+    assert parts is not None
+    for part, was in zip(parts, p.circles, strict=True):
+        assert math.dist(part.blob.centroid_px, was.centroid_px) < 1.5
+        assert part.blob.axes_px[0] == pytest.approx(was.axes_px[0], rel=0.2)

@@ -3,20 +3,22 @@
 Each previous circle's own window (its box, padded) is segmented in its colour alone with the
 previous frame's thresholds, closed and labelled; the circle now is the component under its
 last centroid (or the nearest one), cut at its own rim as a whole search cuts it, and it must
-keep about its last area and axes. Its floor circle is measured as a whole search measures it
-(the moment ellipse's rim back-projected and fitted, `ellipses.floor_circles`), and each
-pattern is kept only while its circles keep their size classes, spacing and line
-(`group.known_score`). The moments stand in for the contour's shape test, and each circle
-keeps the shape fit of the search that found it; the checks that made it a pattern (paper
-round it, a third circle) are not repeated: the whole-frame search every
-`detector.full_search_every` frames does them. `follow` gives None as soon as any circle is
-not found so; tracking then searches the regions round the patterns in full
+keep about its last area and axes. A far path pair joined into one blob (blur across the
+paper between its circles) is split back as a whole search splits it. Its floor circle is
+measured as a whole search measures it (the moment ellipse's rim back-projected and fitted,
+`ellipses.floor_circles`), and each pattern is kept only while its circles keep their size
+classes, spacing and line (`group.known_score`). The moments stand in for the contour's
+shape test, and each circle keeps the shape fit of the search that found it; the checks
+that made it a pattern (paper round it, a third circle) are not repeated: the whole-frame
+search every `detector.full_search_every` frames does them. A pattern whose circles are not
+all found so is `lost`: tracking searches the regions round it in full
 (`tracking.detect_tracked`), and the whole frame after that.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -42,12 +44,14 @@ from floorpilot.vision.segment import (
     label_image,
     to_hsv,
 )
+from floorpilot.vision.split import split_merged, split_rows
 
 __all__ = ["Followed", "follow"]
 
 Image = NDArray[Any]
 
-_PAD_PX = 16  # search this far round each circle (or a third of its size), as tracking does
+_PAD_PX = 16  # search this far round each circle (or a third of its size, up to _PAD_MAX_PX)
+_PAD_MAX_PX = 32
 _AREA_RATIO = 1.6  # a circle's area may change by this factor between frames, either way
 _AXIS_RATIO = 1.3  # ... and each of its axes by this one, give or take `_AXIS_SLACK_PX`
 _AXIS_SLACK_PX = 2.0
@@ -66,12 +70,11 @@ def follow(
     frame: Image, config: Config, camera: CameraModel, previous: FrameResult
 ) -> Followed | None:
     """Each of the previous frame's patterns found again round its circles, or lost (see
-    the module docstring); None when the frame cannot be followed at all: a grainy one (its
-    ink needs the whole search's weak bits and reclosing), another camera's, or no
-    thresholds to follow with."""
+    the module docstring); None when the frame cannot be followed at all: another camera's,
+    or no thresholds to follow with."""
     thr = previous.thresholds
     h, w = frame.shape[:2]
-    if thr is None or thr.noisy or (w, h) != (previous.width_px, previous.height_px):
+    if thr is None or (w, h) != (previous.width_px, previous.height_px):
         return None
     lost: list[DetectedPattern] = []
     seen: list[tuple[DetectedPattern, list[BlobCandidate]]] = []
@@ -105,78 +108,126 @@ def _pattern_now(
     size_px: tuple[int, int],
     taken: set[tuple[int, int, int, int]],
 ) -> list[BlobCandidate] | None:
-    """Pattern `p`'s circles now, in its order, or None when one is not found (`_circle_now`)
-    or was taken by a pattern before it (`taken`: their boxes, which it adds its own to)."""
+    """Pattern `p`'s circles now, in its order (each in its window, or a far path pair
+    joined into one blob split back, `_pair_now`), or None when one is not found or was
+    taken by a pattern before it (`taken`: their boxes, which it adds its own to)."""
     if p.colour not in thr.names or p.colour not in config.patterns.colours:
         return None
-    ranges = colour_ranges(thr, p.colour)
-    cands = []
-    for c in p.circles:
-        cand = _circle_now(frame, c, thr, ranges, config, size_px)
-        if cand is None or cand.blob.bbox_px in taken:
+    look = _Look(frame, thr, colour_ranges(thr, p.colour), config, size_px)
+    cands = [look.circle(c) for c in p.circles]
+    found = [c for c in cands if c is not None]
+    if len(found) < len(cands) and p.kind is PatternKind.PATH:
+        found = look.pair(p) or []
+    if len(found) < len(cands) or any(c.blob.bbox_px in taken for c in found):
+        return None
+    taken.update(c.blob.bbox_px for c in found)
+    return found
+
+
+@dataclass(frozen=True)
+class _Look:
+    """One frame's windows searched for one colour: `ranges`, its `segment.colour_ranges`
+    (None: its bit of the label image)."""
+
+    frame: Image
+    thr: Thresholds
+    ranges: list[HsvRange] | None
+    config: Config
+    size_px: tuple[int, int]
+
+    def circle(self, c: DetectedCircle) -> BlobCandidate | None:
+        """Circle `c` of the previous frame in its window now, or None when it is not found
+        there: no component under or near its last centroid, one reaching the window's
+        border inside the image (it moved further than the window reaches), or one whose
+        area or axes changed more than a step of the robot changes them."""
+        cand = self._blob_at(self._window((c,)), c.centroid_px, c.colour)
+        return cand if cand is not None and _consistent(cand, c) else None
+
+    def pair(self, p: DetectedPattern) -> list[BlobCandidate] | None:
+        """A far path pair joined into one blob in its window (blur across the paper
+        between the two circles, or the closing) split back as a whole search splits it
+        (`split.split_merged`, else `split.split_rows`): its two parts, small then large,
+        each consistent with the circle it was; None otherwise."""
+        small, large = p.circles
+        mid = tuple((a + b) / 2 for a, b in zip(small.centroid_px, large.centroid_px, strict=True))
+        joined = self._blob_at(self._window(p.circles), (mid[0], mid[1]), p.colour)
+        if joined is None:
             return None
-        cands.append(cand)
-    taken.update(c.blob.bbox_px for c in cands)
-    return cands
+        by_value = self.config.patterns.colours[p.colour].segment_by == "value"
+        t_px = self.config.detector.t_min_area_px
+        for splitter in (split_merged, split_rows):
+            parts = splitter(joined, self.frame, by_value, self.size_px, t_min_area_px=t_px)
+            if len(parts) == 2:
+                break
+        else:
+            return None
+        d = [math.dist(q.blob.centroid_px, small.centroid_px) for q in parts]
+        ordered = parts if d[0] <= d[1] else parts[::-1]
+        ok = all(_consistent(q, c) for q, c in zip(ordered, p.circles, strict=True))
+        return ordered if ok else None
+
+    def _window(self, circles: Sequence[DetectedCircle]) -> tuple[int, int, int, int]:
+        """The circles' boxes, each padded by `_PAD_PX` or a third of its size, joined."""
+        w, h = self.size_px
+        boxes = []
+        for c in circles:
+            a0, b0, a1, b1 = c.bbox_px
+            pad = min(_PAD_MAX_PX, max(_PAD_PX, (a1 - a0) // 3, (b1 - b0) // 3))
+            boxes.append((a0 - pad, b0 - pad, a1 + pad, b1 + pad))
+        u0, v0 = max(0, min(b[0] for b in boxes)), max(0, min(b[1] for b in boxes))
+        return u0, v0, min(w - 1, max(b[2] for b in boxes)), min(h - 1, max(b[3] for b in boxes))
+
+    def _blob_at(
+        self, window: tuple[int, int, int, int], at_px: tuple[float, float], colour: str
+    ) -> BlobCandidate | None:
+        """The blob of `colour` under or nearest `at_px` in `window`, closed and cut at its
+        own rim as a whole search does; None when there is none, or it reaches the window's
+        border inside the image."""
+        det, thr = self.config.detector, self.thr
+        w, h = self.size_px
+        u0, v0, u1, v1 = window
+        hsv = to_hsv(self.frame[v0 : v1 + 1, u0 : u1 + 1])
+        if self.ranges is None:
+            mask = cv2.bitwise_and(label_image(hsv, thr), thr.bit(colour))  # type: ignore[call-overload]
+        else:
+            mask = colour_in_ranges(hsv, self.ranges)
+        if det.s_se_px > 0:
+            k = 2 * det.s_se_px + 1
+            mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
+        _, labels, stats, centroids = components(mask)
+        j = _component_at(at_px, labels, stats, centroids, (u0, v0), det.t_min_area_px)
+        if j is None:
+            return None
+        x, y, bw, bh = stats[j, :4].tolist()
+        comp: Image = (labels[y : y + bh, x : x + bw] == j).view(np.uint8)
+        row = stats[j]
+        if det.rim_level > 0:  # the rim cut parts a circle from floor of its colour joining it
+            rim = RimCut(hsv[..., 1], hsv[..., 2], thr.dark_bits, thr.strengths, det.rim_level)
+            pieces = rim.parts(comp, x, y, thr.names.index(colour), det.t_min_area_px)
+            if pieces:  # the piece nearest where the circle was
+                comp, row = min(pieces, key=lambda q: _offset_px(q[1], (u0, v0), at_px))
+        x, y, bw, bh = row[:4].tolist()
+        rh, rw = mask.shape
+        if (
+            (x == 0 and u0 > 0)
+            or (y == 0 and v0 > 0)
+            or (x + bw == rw and u1 < w - 1)
+            or (y + bh == rh and v1 < h - 1)
+        ):
+            return None
+        return measure_component(comp, row, colour, (u0, v0), self.size_px)
 
 
-def _circle_now(
-    frame: Image,
-    c: DetectedCircle,
-    thr: Thresholds,
-    ranges: list[HsvRange] | None,
-    config: Config,
-    size_px: tuple[int, int],
-) -> BlobCandidate | None:
-    """Circle `c` of the previous frame in its window now (its colour's pixels: `ranges`,
-    its `segment.colour_ranges`), or None when it is not found
-    there: no component under or near its last centroid, one reaching the window's border
-    inside the image (it moved further than the window reaches), or one whose area or axes
-    changed more than a step of the robot changes them."""
-    det = config.detector
-    w, h = size_px
-    a0, b0, a1, b1 = c.bbox_px
-    pad = max(_PAD_PX, (a1 - a0) // 3, (b1 - b0) // 3)
-    u0, v0, u1, v1 = max(0, a0 - pad), max(0, b0 - pad), min(w - 1, a1 + pad), min(h - 1, b1 + pad)
-    hsv = to_hsv(frame[v0 : v1 + 1, u0 : u1 + 1])
-    if ranges is None:
-        mask = cv2.bitwise_and(label_image(hsv, thr), thr.bit(c.colour))  # type: ignore[call-overload]
-    else:
-        mask = colour_in_ranges(hsv, ranges)
-    if det.s_se_px > 0:
-        k = 2 * det.s_se_px + 1
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
-    _, labels, stats, centroids = components(mask)
-    j = _component_at(c.centroid_px, labels, stats, centroids, (u0, v0), det.t_min_area_px)
-    if j is None:
-        return None
-    x, y, bw, bh = stats[j, :4].tolist()
-    comp: Image = (labels[y : y + bh, x : x + bw] == j).view(np.uint8)
-    row = stats[j]
-    if det.rim_level > 0:  # the rim cut parts a circle from floor of its colour joining it
-        rim = RimCut(hsv[..., 1], hsv[..., 2], thr.dark_bits, thr.strengths, det.rim_level)
-        pieces = rim.parts(comp, x, y, thr.names.index(c.colour), det.t_min_area_px)
-        if pieces:  # the piece nearest where the circle was
-            comp, row = min(pieces, key=lambda q: _offset_px(q[1], (u0, v0), c.centroid_px))
-    x, y, bw, bh, area = row[:5].tolist()
-    rh, rw = mask.shape
-    if (
-        (x == 0 and u0 > 0)
-        or (y == 0 and v0 > 0)
-        or (x + bw == rw and u1 < w - 1)
-        or (y + bh == rh and v1 < h - 1)
-    ):
-        return None
+def _consistent(cand: BlobCandidate, c: DetectedCircle) -> bool:
+    """Whether blob `cand` could be circle `c` one step of the robot later: its area within
+    `_AREA_RATIO` of the last and each axis within `_AXIS_RATIO` (± `_AXIS_SLACK_PX`)."""
     last = 0.25 * math.pi * c.axes_px[0] * c.axes_px[1]
-    if not last / _AREA_RATIO <= area <= last * _AREA_RATIO:
-        return None
-    cand = measure_component(comp, row, c.colour, (u0, v0), size_px)
-    if not all(
+    if not last / _AREA_RATIO <= cand.blob.area_px <= last * _AREA_RATIO:
+        return False
+    return all(
         then / _AXIS_RATIO - _AXIS_SLACK_PX <= now <= then * _AXIS_RATIO + _AXIS_SLACK_PX
         for now, then in zip(cand.blob.axes_px, c.axes_px, strict=True)
-    ):
-        return None
-    return cand
+    )
 
 
 def _offset_px(row: NDArray[np.int32], origin: tuple[int, int], to: tuple[float, float]) -> float:
