@@ -50,8 +50,8 @@ __all__ = ["Followed", "follow"]
 
 Image = NDArray[Any]
 
-_PAD_PX = 16  # search this far round each circle (or a third of its size, up to _PAD_MAX_PX)
-_PAD_MAX_PX = 32
+_PAD_PX = 16  # search this far round each circle, or a third of its size ...
+_PAD_MAX_PX = 32  # ... up to this: circles moved at most 30 px between the speed frames
 _AREA_RATIO = 1.6  # a circle's area may change by this factor between frames, either way
 _AXIS_RATIO = 1.3  # ... and each of its axes by this one, give or take `_AXIS_SLACK_PX`
 _AXIS_SLACK_PX = 2.0
@@ -90,9 +90,9 @@ def follow(
     found: list[DetectedPattern] = []
     start = 0
     for p, cands in seen:
-        own = rings[start : start + len(cands)]
+        own = [r for r in rings[start : start + len(cands)] if r is not None]
+        g = _regrouped(p, tuple(own), config) if len(own) == len(cands) else None
         start += len(cands)
-        g = None if None in own else _regrouped(p, tuple(r for r in own if r), config)
         if g is None:
             lost.append(p)
         else:
@@ -109,7 +109,7 @@ def _pattern_now(
     taken: set[tuple[int, int, int, int]],
 ) -> list[BlobCandidate] | None:
     """Pattern `p`'s circles now, in its order (each in its window, or a far path pair
-    joined into one blob split back, `_pair_now`), or None when one is not found or was
+    joined into one blob split back, `_Look.pair`), or None when one is not found or was
     taken by a pattern before it (`taken`: their boxes, which it adds its own to)."""
     if p.colour not in thr.names or p.colour not in config.patterns.colours:
         return None
