@@ -163,6 +163,20 @@ def test_frames_it_does_not_follow():
     ]
 
 
+def test_a_previous_circle_outside_the_image_is_lost_not_an_error():
+    image = _golden("clean_full")
+    full = detect(image, CFG)
+    p = full.patterns[0]
+    away = replace(p.circles[0], bbox_px=(900, 700, 940, 720), centroid_px=(920.0, 710.0))
+    odd = replace(full, patterns=(replace(p, circles=(away, *p.circles[1:])),))
+    followed = follow(image, CFG, CAMERA, odd)
+    assert followed is not None
+    assert followed.lost == odd.patterns
+    again = detect(image, CFG, previous=odd)
+    assert again.issue.value == "none"
+    assert again.patterns
+
+
 def test_a_grainy_frame_is_followed_as_a_whole_search_measures_it():
     image = _golden("clean_dark")
     full = detect(image, CFG)

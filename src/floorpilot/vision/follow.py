@@ -186,6 +186,8 @@ class _Look:
         det, thr = self.config.detector, self.thr
         w, h = self.size_px
         u0, v0, u1, v1 = window
+        if u1 - u0 < 2 or v1 - v0 < 2:
+            return None  # a circle said to lie outside the image: nothing to look at
         hsv = to_hsv(self.frame[v0 : v1 + 1, u0 : u1 + 1])
         if self.ranges is None:
             mask = cv2.bitwise_and(label_image(hsv, thr), thr.bit(colour))  # type: ignore[call-overload]

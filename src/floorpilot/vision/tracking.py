@@ -86,9 +86,9 @@ def _search_round(
         for c in p.circles:
             u0, v0, u1, v1 = c.bbox_px
             pad = max(_TRACK_PAD_PX, (u1 - u0) // 3, (v1 - v0) // 3)
-            boxes.setdefault(p.colour, []).append(
-                (max(0, u0 - pad), max(0, v0 - pad), min(w - 1, u1 + pad), min(h - 1, v1 + pad))
-            )
+            box = (max(0, u0 - pad), max(0, v0 - pad), min(w - 1, u1 + pad), min(h - 1, v1 + pad))
+            if box[0] < box[2] and box[1] < box[3]:  # not a circle said to be off the image
+                boxes.setdefault(p.colour, []).append(box)
     boxes = {k: merge_boxes(v) for k, v in boxes.items()}
     paths = [(p.colour, p.position_m) for p in previous.patterns if p.kind is PatternKind.PATH]
     result = search(frame, config, camera, boxes, previous.thresholds, paths)
