@@ -120,6 +120,32 @@ def test_a_step_forward_is_followed_as_a_whole_search_measures_it():
         )
 
 
+def test_a_far_small_circle_too_faint_for_its_window_is_checked_where_it_should_be():
+    from floorpilot.patterns.layout import PatternKind
+    from floorpilot.vision.follow import _Look
+
+    image = _golden("clean_full")
+    full = detect(image, CFG)
+    assert full.thresholds is not None
+    ranges = colour_ranges(full.thresholds, "black")
+    look = _Look(image, full.thresholds, ranges, CFG, (640, 480))
+    faint = [
+        p
+        for p in full.patterns
+        if p.kind is PatternKind.PATH
+        and look.circle(p.circles[0]) is None  # the window's mask misses the small circle
+        and look.circle(p.circles[1]) is not None
+    ]
+    assert faint  # a path 4.5 m away whose small circle the partner search found
+    followed = follow(image, CFG, CAMERA, full)
+    assert followed is not None
+    for b in faint:
+        again = [q for q in followed.found if math.dist(q.position_m, b.position_m) < 0.05]
+        assert len(again) == 1  # followed, small circle and all
+        assert again[0].kind is PatternKind.PATH
+        assert math.dist(again[0].circles[0].ground_m, b.circles[0].ground_m) < 0.01 * b.d_l_m
+
+
 def test_a_lost_circle_loses_its_pattern_and_detect_searches_again():
     image = _golden("clean_full")
     full = detect(image, CFG)

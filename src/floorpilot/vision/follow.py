@@ -4,7 +4,9 @@ Each previous circle's own window (its box, padded) is segmented in its colour a
 previous frame's thresholds, closed and labelled; the circle now is the component under its
 last centroid (or the nearest one), cut at its own rim as a whole search cuts it, and it must
 keep about its last area and axes. A far path pair joined into one blob (blur across the
-paper between its circles) is split back as a whole search splits it. Its floor circle is
+paper between its circles) is split back as a whole search splits it, and a far path's small
+circle too faint for its window's mask is checked where it should be now, as the partner
+search checks it. A circle's floor circle is
 measured as a whole search measures it (the moment ellipse's rim back-projected and fitted,
 `ellipses.floor_circles`), and each pattern is kept only while its circles keep their size
 classes, spacing and line (`group.known_score`). The moments stand in for the contour's
@@ -17,6 +19,7 @@ all found so is `lost`: tracking searches the regions round it in full
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -29,9 +32,10 @@ from numpy.typing import NDArray
 from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.measures import Travel
-from floorpilot.patterns.layout import PatternKind
+from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import BlobCandidate, RimCut, components, measure_component
 from floorpilot.vision.circles import expected_width_px, lateral_radius_m, ring_from_fit, rings_of
+from floorpilot.vision.coarse import coarse_thresholds
 from floorpilot.vision.ellipses import floor_circles
 from floorpilot.vision.group import Grouping, Ring, known_score
 from floorpilot.vision.measure import measure_grouping
@@ -45,6 +49,7 @@ from floorpilot.vision.segment import (
     to_hsv,
 )
 from floorpilot.vision.split import split_merged, split_rows
+from floorpilot.vision.verify import third_circle
 
 __all__ = ["Followed", "follow"]
 
@@ -77,7 +82,7 @@ def follow(
     if thr is None or (w, h) != (previous.width_px, previous.height_px):
         return None
     lost: list[DetectedPattern] = []
-    seen: list[tuple[DetectedPattern, list[BlobCandidate]]] = []
+    seen: list[tuple[DetectedPattern, list[BlobCandidate | None]]] = []
     taken: set[tuple[int, int, int, int]] = set()
     for p in previous.patterns:
         cands = _pattern_now(frame, p, thr, config, (w, h), taken)
@@ -85,19 +90,41 @@ def follow(
             lost.append(p)
         else:
             seen.append((p, cands))
-    flat = [c for _, cands in seen for c in cands]
-    rings = _rings(flat, [c for p, _ in seen for c in p.circles], camera, config)
+    flat = [c for _, cands in seen for c in cands if c is not None]
+    then = [c for p, cands in seen for c, k in zip(p.circles, cands, strict=True) if k is not None]
+    rings = iter(_rings(flat, then, camera, config))
+    faint = functools.cache(lambda: coarse_thresholds(thr, config))
     found: list[DetectedPattern] = []
-    start = 0
     for p, cands in seen:
-        own = [r for r in rings[start : start + len(cands)] if r is not None]
-        g = _regrouped(p, tuple(own), config) if len(own) == len(cands) else None
-        start += len(cands)
+        own = [None if c is None else next(rings) for c in cands]
+        if own[0] is None and own[1] is not None:  # a path whose small circle washed out
+            own[0] = _faint_small(frame, p, own[1], faint(), config, camera)
+        now = [r for r in own if r is not None]
+        g = _regrouped(p, tuple(now), config) if len(now) == len(own) else None
         if g is None:
             lost.append(p)
         else:
             found.append(measure_grouping(g))
     return Followed(tuple(found), tuple(lost))
+
+
+def _faint_small(
+    frame: Image,
+    p: DetectedPattern,
+    large: Ring,
+    lenient: Thresholds,
+    config: Config,
+    camera: CameraModel,
+) -> Ring | None:
+    """The small circle of path `p`, too faint for its window's mask (far away, where the
+    partner search found it), checked where it should be now: one step of the robot keeps
+    it where it was from its large circle (`large`, found again), and it is checked as the
+    partner search checks it (`verify.third_circle`, in the lenient mask), whole."""
+    (sx, sy), (lx, ly) = p.circles[0].ground_m, p.circles[1].ground_m
+    centre = (large.ground_m[0] + sx - lx, large.ground_m[1] + sy - ly)
+    r_small = config.patterns.small_diameter_m / 2
+    small = third_circle(frame, lenient, p.colour, centre, r_small, CircleSize.SMALL, camera)
+    return small if small is not None and not small.blob.touches_edge else None
 
 
 def _pattern_now(
@@ -107,7 +134,7 @@ def _pattern_now(
     config: Config,
     size_px: tuple[int, int],
     taken: set[tuple[int, int, int, int]],
-) -> list[BlobCandidate] | None:
+) -> list[BlobCandidate | None] | None:
     """Pattern `p`'s circles now, in its order (each in its window, or a far path pair
     joined into one blob split back, `_Look.pair`), or None when one is not found or was
     taken by a pattern before it (`taken`: their boxes, which it adds its own to)."""
@@ -115,13 +142,18 @@ def _pattern_now(
         return None
     look = _Look(frame, thr, colour_ranges(thr, p.colour), config, size_px)
     cands = [look.circle(c) for c in p.circles]
+    if any(c is None for c in cands) and p.kind is PatternKind.PATH:
+        pair = look.pair(p)
+        if pair is not None:
+            cands = list(pair)
+    path_small_missing = p.kind is PatternKind.PATH and cands[0] is None
     found = [c for c in cands if c is not None]
-    if len(found) < len(cands) and p.kind is PatternKind.PATH:
-        found = look.pair(p) or []
-    if len(found) < len(cands) or any(c.blob.bbox_px in taken for c in found):
+    if len(found) < len(cands) - path_small_missing:
+        return None
+    if any(c.blob.bbox_px in taken for c in found):
         return None
     taken.update(c.blob.bbox_px for c in found)
-    return found
+    return cands
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,13 @@
 """Tracking between frames: search only round the previous frame's circles (the WhyCon idea).
 
 First each previous circle is looked for in a small window round it (`follow`). A pattern
-whose circles are not all found so (a circle found by the partner search, one cut by its
-window, one joined to clutter) is searched for in the regions round its circles: its
-circles' boxes padded by `_TRACK_PAD_PX` or a third of the circle's size, segmented in full
-with the previous frame's thresholds. The caller searches the whole frame instead when that
-loses a previous pattern, or a circle reaches the border of the region it was found in. A
-path pair where the previous frame had a path of its colour (`is_known_path`) is not
-checked for a third circle again.
+whose circles are not all found so (one cut by its window, one joined to clutter, a faint
+one the partner search's check does not confirm) is searched for in the regions round its
+circles: their boxes padded by `_TRACK_PAD_PX` or a third of the circle's size, segmented
+in full with the previous frame's thresholds. The caller searches the whole frame instead
+when that loses a previous pattern, or a circle reaches the border of the region it was
+found in. A path pair where the previous frame had a path of its colour (`is_known_path`)
+is not checked for a third circle again.
 """
 
 from __future__ import annotations
