@@ -279,3 +279,21 @@ def test_a_joined_far_pair_is_split_back_into_its_two_circles():
     for part, was in zip(parts, p.circles, strict=True):
         assert math.dist(part.blob.centroid_px, was.centroid_px) < 1.5
         assert part.blob.axes_px[0] == pytest.approx(was.axes_px[0], rel=0.2)
+
+
+window = st.tuples(
+    st.integers(0, 600), st.integers(0, 440), st.integers(2, 120), st.integers(2, 80)
+).map(lambda t: (t[0], t[1], t[0] + t[2], t[1] + t[3]))
+
+
+@given(st.lists(window, min_size=1, max_size=3))
+def test_shared_windows_hold_their_own_and_save_pixels(windows):
+    from floorpilot.vision.follow import _area, _shared
+
+    shared = _shared(windows)
+    assert len(shared) == len(windows)
+    for own, used in zip(windows, shared, strict=True):
+        assert all(u <= o for u, o in zip(used[:2], own[:2], strict=True))
+        assert all(o <= u for u, o in zip(used[2:], own[2:], strict=True))
+    distinct = set(shared)
+    assert sum(_area(w) for w in distinct) <= sum(_area(w) for w in set(windows))

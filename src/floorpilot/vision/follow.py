@@ -22,7 +22,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import cv2
@@ -35,7 +35,7 @@ from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import BlobCandidate, RimCut, components, measure_component
 from floorpilot.vision.circles import expected_width_px, lateral_radius_m, ring_from_fit, rings_of
-from floorpilot.vision.coarse import coarse_thresholds
+from floorpilot.vision.coarse import Box, coarse_thresholds
 from floorpilot.vision.ellipses import floor_circles
 from floorpilot.vision.group import Grouping, Ring, known_score
 from floorpilot.vision.measure import measure_grouping
@@ -141,7 +141,8 @@ def _pattern_now(
     if p.colour not in thr.names or p.colour not in config.patterns.colours:
         return None
     look = _Look(frame, thr, colour_ranges(thr, p.colour), config, size_px)
-    cands = [look.circle(c) for c in p.circles]
+    windows = _shared([look.window((c,)) for c in p.circles])
+    cands = [look.circle(c, window) for c, window in zip(p.circles, windows, strict=True)]
     if any(c is None for c in cands) and p.kind is PatternKind.PATH:
         pair = look.pair(p)
         if pair is not None:
@@ -166,13 +167,18 @@ class _Look:
     ranges: list[HsvRange] | None
     config: Config
     size_px: tuple[int, int]
+    # each window's HSV and components (`_segment`), segmented once for all its circles
+    segmented: dict[Box, tuple[Image, Image, NDArray[np.int32], NDArray[np.float64]]] = field(
+        default_factory=dict, compare=False, repr=False
+    )
 
-    def circle(self, c: DetectedCircle) -> BlobCandidate | None:
-        """Circle `c` of the previous frame in its window now, or None when it is not found
-        there: no component under or near its last centroid, one reaching the window's
-        border inside the image (it moved further than the window reaches), or one whose
-        area or axes changed more than a step of the robot changes them."""
-        cand = self._blob_at(self._window((c,)), c.centroid_px, c.colour)
+    def circle(self, c: DetectedCircle, window: Box | None = None) -> BlobCandidate | None:
+        """Circle `c` of the previous frame in its window now (`window`, else its own),
+        or None when it is not found there: no component under or near its last centroid,
+        one reaching the window's border inside the image (it moved further than the window
+        reaches), or one whose area or axes changed more than a step of the robot changes
+        them."""
+        cand = self._blob_at(window or self.window((c,)), c.centroid_px, c.colour)
         return cand if cand is not None and _consistent(cand, c) else None
 
     def pair(self, p: DetectedPattern) -> list[BlobCandidate] | None:
@@ -182,7 +188,7 @@ class _Look:
         each consistent with the circle it was; None otherwise."""
         small, large = p.circles
         mid = tuple((a + b) / 2 for a, b in zip(small.centroid_px, large.centroid_px, strict=True))
-        joined = self._blob_at(self._window(p.circles), (mid[0], mid[1]), p.colour)
+        joined = self._blob_at(self.window(p.circles), (mid[0], mid[1]), p.colour)
         if joined is None:
             return None
         by_value = self.config.patterns.colours[p.colour].segment_by == "value"
@@ -198,7 +204,7 @@ class _Look:
         ok = all(_consistent(q, c) for q, c in zip(ordered, p.circles, strict=True))
         return ordered if ok else None
 
-    def _window(self, circles: Sequence[DetectedCircle]) -> tuple[int, int, int, int]:
+    def window(self, circles: Sequence[DetectedCircle]) -> Box:
         """The circles' boxes, each padded by `_PAD_PX` or a third of its size, joined."""
         w, h = self.size_px
         boxes = []
@@ -220,15 +226,9 @@ class _Look:
         u0, v0, u1, v1 = window
         if u1 - u0 < 2 or v1 - v0 < 2:
             return None  # a circle said to lie outside the image: nothing to look at
-        hsv = to_hsv(self.frame[v0 : v1 + 1, u0 : u1 + 1])
-        if self.ranges is None:
-            mask = cv2.bitwise_and(label_image(hsv, thr), thr.bit(colour))  # type: ignore[call-overload]
-        else:
-            mask = colour_in_ranges(hsv, self.ranges)
-        if det.s_se_px > 0:
-            k = 2 * det.s_se_px + 1
-            mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
-        _, labels, stats, centroids = components(mask)
+        if window not in self.segmented:
+            self.segmented[window] = self._segment(window, colour)
+        hsv, labels, stats, centroids = self.segmented[window]
         j = _component_at(at_px, labels, stats, centroids, (u0, v0), det.t_min_area_px)
         if j is None:
             return None
@@ -241,7 +241,7 @@ class _Look:
             if pieces:  # the piece nearest where the circle was
                 comp, row = min(pieces, key=lambda q: _offset_px(q[1], (u0, v0), at_px))
         x, y, bw, bh = row[:4].tolist()
-        rh, rw = mask.shape
+        rh, rw = labels.shape
         if (
             (x == 0 and u0 > 0)
             or (y == 0 and v0 > 0)
@@ -250,6 +250,41 @@ class _Look:
         ):
             return None
         return measure_component(comp, row, colour, (u0, v0), self.size_px)
+
+    def _segment(
+        self, window: Box, colour: str
+    ) -> tuple[Image, Image, NDArray[np.int32], NDArray[np.float64]]:
+        """The window's HSV and its components of `colour`, closed: labels, stats and
+        centroids."""
+        u0, v0, u1, v1 = window
+        hsv = to_hsv(self.frame[v0 : v1 + 1, u0 : u1 + 1])
+        if self.ranges is None:
+            mask = cv2.bitwise_and(label_image(hsv, self.thr), self.thr.bit(colour))  # type: ignore[call-overload]
+        else:
+            mask = colour_in_ranges(hsv, self.ranges)
+        s_se = self.config.detector.s_se_px
+        if s_se > 0:
+            mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((2 * s_se + 1,) * 2, np.uint8))
+        _, labels, stats, centroids = components(mask)
+        return hsv, labels, stats, centroids
+
+
+def _shared(windows: list[Box]) -> list[Box]:
+    """Each window, or the union of it and others of its pattern where that union holds
+    fewer pixels than they do apart (a far pattern's circles' windows overlap mostly): the
+    union is then segmented once for all of them."""
+    out = list(windows)
+    for i in range(len(out)):
+        for j in range(i + 1, len(out)):
+            a, b = out[i], out[j]
+            union = (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+            if _area(union) < _area(a) + _area(b):
+                out = [union if w in (a, b) else w for w in out]
+    return out
+
+
+def _area(box: Box) -> int:
+    return (box[2] - box[0] + 1) * (box[3] - box[1] + 1)
 
 
 def _consistent(cand: BlobCandidate, c: DetectedCircle) -> bool:
