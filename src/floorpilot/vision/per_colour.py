@@ -135,19 +135,67 @@ def _rings(
     ]
     for c in in_line:
         # circles in line that blur or the closing joined: split and retry
-        by_value = config.patterns.colours[c.blob.colour].segment_by == "value"
-        found: list[Ring] = []
-        for splitter in (split_merged, split_rows):  # by ink cores, else weakest row
-            parts = splitter(c, frame, by_value, (w, h), t_min_area_px=t_min)
-            part_rings = rings_of(parts, camera, config, noisy=thr.noisy) if parts else []
-            found = [r for r in part_rings if isinstance(r, Ring)]
-            if len(found) >= 2:
-                break
-        if len(found) >= 2:
+        found = _split_rings(c, frame, thr.noisy, config, camera, (w, h))
+        if found:
             rings.extend(found)
         else:
             rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
     return rings, rejected
+
+
+_LONE_MINOR = 0.75  # a large ring split off alone: at least this × a large circle's height there
+
+
+def _split_rings(
+    cand: BlobCandidate,
+    frame: Image,
+    noisy: bool,
+    config: Config,
+    camera: CameraModel,
+    image_size_px: tuple[int, int],
+) -> list[Ring]:
+    """The rings of a blob that is circles in line, cut back into them: two or more by its
+    ink cores (`split_merged`), else by its weakest row (`split_rows`); else one large ring
+    (`_lone_part`) whose other parts each hold under T pixels: a far small circle's ink
+    washes out at its tips, and what is left of it beside its large circle is a sliver that
+    segmentation alone would drop. The partner search then looks for that small circle
+    whole (`partner.find_partners`). [] when no split gives either."""
+    by_value = config.patterns.colours[cand.blob.colour].segment_by == "value"
+    t_min = config.detector.t_min_area_px
+    lone: list[Ring] = []
+    for splitter in (split_merged, split_rows):  # by ink cores, else weakest row
+        parts = splitter(cand, frame, by_value, image_size_px, t_min_area_px=t_min)
+        tested = rings_of(parts, camera, config, noisy=noisy) if parts else []
+        found = [r for r in tested if isinstance(r, Ring)]
+        if len(found) >= 2:
+            return found
+        if not lone and len(found) == 1 and _lone_part(found[0], parts, tested, config, camera):
+            lone = found
+    return lone
+
+
+def _lone_part(
+    ring: Ring,
+    parts: list[BlobCandidate],
+    tested: list[Ring | BlobRejection],
+    config: Config,
+    camera: CameraModel,
+) -> bool:
+    """Whether `ring`, the one ring among a split blob's `parts` (`tested` by
+    `rings_of`), is a large circle whose far small one washed out: large, at least
+    `_LONE_MINOR` of a large circle's image height where it is (a whole ellipse, not a
+    2-px stripe of a floor's tile edge cut from a blob), and every other part under T
+    pixels. On three seeded accuracy sets such rings measured 1.2-1.4 of that height
+    (blur widens them by a pixel), the one stripe that passed otherwise 0.64."""
+    if ring.size is not CircleSize.LARGE:
+        return False
+    t_min = config.detector.t_min_area_px
+    if any(p.blob.area_px >= t_min for p, r in zip(parts, tested, strict=True) if r is not ring):
+        return False
+    per_m = float(expected_width_px(np.array([ring.blob.centroid_px]), camera)[0])
+    # range = fx / per_m: the view's depression is height × per_m / fx
+    height_px = config.patterns.large_diameter_m * per_m * camera.height_m * per_m / camera.fx_px
+    return ring.blob.axes_px[1] >= _LONE_MINOR * height_px
 
 
 _FADED_PAD = 0.3  # the tips are sought this share of a blob's width beyond it on each side ...

@@ -36,7 +36,9 @@ def split_merged(
     The ink is stronger (saturation, or darkness for value-segmented colours) in the circles
     than in the bled gaps: cores are the blob's strongest pixels at rising levels; the first
     level that gives 2..`max_parts` cores seeds a watershed over the blob, which gives each
-    circle back its rim. [] when no level separates it."""
+    circle back its rim. Where no level gives two parts of T/2 pixels or more, the one part
+    the first such level leaves (a far large circle whose small one washed out to a
+    sliver); [] when no level separates it at all."""
     crop, strength = _crop_strength(cand, frame, by_value)
     inside = cand.mask > 0
     values = strength[inside]
@@ -46,6 +48,7 @@ def split_merged(
     levels = _percentiles(values, (30.0, 50.0, 70.0))
     if float(levels[-1] - levels[0]) < 6.0:  # evenly inked: no weaker seam to split along
         return []
+    lone: list[BlobCandidate] = []
     for level in levels:
         core = (inside & (strength > level)).astype(np.uint8)
         n, labels, stats, _ = components(core)
@@ -62,7 +65,9 @@ def split_merged(
             parts.append(_measured(part, area, cand, image_size_px))
         if len(parts) >= 2:
             return parts
-    return []
+        if parts and not lone:
+            lone = parts
+    return lone
 
 
 _ROWS_MINOR_PX = 20.0
