@@ -3,8 +3,10 @@ full-resolution blobs inside them.
 
 The half-resolution search uses lenient thresholds (thin far circles are diluted there) and
 labels each colour only inside the bounding box of its pixels; a candidate is kept where its
-width could be a pattern circle's at its place in the image. The candidates' boxes are merged
-into regions, each segmented and labelled once at full resolution.
+width could be a pattern circle's at its place in the image, or else the parts of it that its
+rim cut leaves and that could be (a far home or destination seen at an angle joins into one
+piece there). The candidates' boxes are merged into regions, each segmented and labelled once
+at full resolution.
 """
 
 from __future__ import annotations
@@ -51,7 +53,9 @@ def coarse_boxes(
     frame: Image, config: Config, camera: CameraModel
 ) -> tuple[dict[str, list[Box]], Thresholds]:
     """Half-resolution search for regions worth a full-resolution look, per colour. A region
-    is kept when its width could be a pattern circle's at its place in the image."""
+    is kept when its width could be a pattern circle's at its place in the image; one too
+    wide is cut at its own rim level first (`RimCut`, as at full resolution; not in a grainy
+    frame), and its parts that could be are kept."""
     small = cv2.resize(frame, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
     hsv = to_hsv(small)
     grain = image_noise(hsv[..., 2])
@@ -63,6 +67,13 @@ def coarse_boxes(
     )
     coarse = coarse_thresholds(thr, config)
     labels = label_image(hsv, coarse)
+    rim = None  # as at full resolution: a component too wide is cut at its own rim level
+    if config.detector.rim_level > 0 and not thr.noisy:
+        current = tuple(
+            255.0 - g if coarse.dark_bits & coarse.bit(name) else float(s)
+            for name, s, g in zip(coarse.names, coarse.s_min, coarse.v_gate, strict=True)
+        )
+        rim = RimCut(hsv[..., 1], hsv[..., 2], coarse.dark_bits, current, config.detector.rim_level)
     h, w = frame.shape[:2]
     p = config.patterns
     min_area = max(2, config.detector.t_min_area_px // 8)
@@ -74,7 +85,7 @@ def coarse_boxes(
         if cv2.countNonZero(mask) < min_area:
             continue  # no component could be large enough
         bx, by, bw, bh = cv2.boundingRect(mask)  # label only where this colour is
-        n, _, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
+        n, labels_cc, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
             mask[by : by + bh, bx : bx + bw], 8, cv2.CV_32S, cv2.CCL_BBDT
         )
         stats[:, 0] += bx
@@ -85,10 +96,19 @@ def coarse_boxes(
         centroids = centroids + np.array([bx, by], np.float64)
         per_m = expected_width_px(np.asarray(2 * centroids[keep] + 0.5, np.float64), camera)
         width = 2.0 * stats[keep, 2]
-        ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
-            width <= 1.9 * p.large_diameter_m * per_m + 6
-        )
-        x, y, bw, bh = (stats[keep[ok], j].astype(np.int64) for j in range(4))
+        hi = 1.9 * p.large_diameter_m * per_m + 6
+        ok = (width >= 0.35 * p.small_diameter_m * per_m) & (width <= hi)
+        rows = stats[keep[ok]]
+        if rim is not None and np.any(width > hi):
+            k = thr.names.index(name)
+            cut = [
+                part
+                for i in keep[width > hi].tolist()
+                for part in _rim_parts(rim, labels_cc, stats, i, (bx, by), k, min_area)
+            ]
+            if cut:
+                rows = np.vstack([rows, _circle_wide(np.array(cut), camera, config)])
+        x, y, bw, bh = (rows[:, j].astype(np.int64) for j in range(4))
         if len(x) == 0:
             continue
         pad = 3 + np.maximum(bw, bh) // 8
@@ -102,6 +122,38 @@ def coarse_boxes(
         )
         boxes[name] = merge_boxes([tuple(b) for b in found.tolist()])
     return boxes, thr
+
+
+def _rim_parts(
+    rim: RimCut,
+    labels: Image,
+    stats: NDArray[np.int32],
+    i: int,
+    offset: tuple[int, int],
+    k: int,
+    min_area: int,
+) -> list[NDArray[np.int32]]:
+    """The stats rows (half-resolution pixels) of the parts that the rim cut (`RimCut.parts`,
+    colour `k`) leaves of component `i` (`labels`: a crop at `offset`; `stats` in
+    half-resolution pixels): the half-resolution mask's lenient threshold and blur join a
+    far home or destination seen at an angle into one piece too wide for a circle."""
+    x, y, w, h = (int(v) for v in stats[i, :4])
+    u0, v0 = x - offset[0], y - offset[1]
+    comp = np.ascontiguousarray((labels[v0 : v0 + h, u0 : u0 + w] == i).view(np.uint8))
+    return [row for _, row in rim.parts(comp, x, y, k, min_area) or []]
+
+
+def _circle_wide(rows: NDArray[np.int32], camera: CameraModel, config: Config) -> NDArray[np.int32]:
+    """The stats rows (half-resolution pixels) as wide as a pattern circle could be where
+    they are."""
+    p = config.patterns
+    centres = rows[:, :2] + rows[:, 2:4] / 2.0
+    per_m = expected_width_px(np.asarray(2 * centres + 0.5, np.float64), camera)
+    width = 2.0 * rows[:, 2]
+    ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
+        width <= 1.9 * p.large_diameter_m * per_m + 6
+    )
+    return rows[ok]
 
 
 def merge_boxes(boxes: list[Box]) -> list[Box]:
