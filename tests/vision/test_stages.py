@@ -350,6 +350,34 @@ def test_a_circle_joined_to_the_floors_own_colour_is_cut_back_to_its_width():
     assert abs(circle.blob.area_px - ellipse.sum()) < 0.1 * ellipse.sum()
 
 
+def test_a_circle_joined_to_the_floors_own_colour_beside_a_dark_tile_is_cut_back_too():
+    """As above, but the rug lies on a dark checker tile, so the union holds two colours
+    and is split by colour first: the red part, circle and rug, is still too wide, and its
+    rim cut parts them (it was dropped for its width; a green circle beside a green rug on a
+    checker floor was lost so)."""
+    ellipse = drawn_ellipse(60, 80, 30, 10, 0) > 0
+    sat = np.full(ellipse.shape, 15, np.float32)
+    sat[70:90, 110:200] = 200  # the rug
+    sat[78:83, 60:110] = 90  # the wood's grain between them
+    sat[ellipse] = 200
+    sat = cv2.GaussianBlur(sat, (0, 0), 1.0).astype(np.uint8)
+    labels = np.where(sat >= 40, 2, 0).astype(np.uint8)  # red: bit 1
+    tile = np.zeros(ellipse.shape, bool)
+    tile[90:130, 100:200] = True  # under the rug
+    labels[tile & (labels == 0)] = 1  # black: bit 0
+    value = np.where(tile, 30, 200).astype(np.uint8)
+
+    def narrow(stats, centroids):
+        return stats[:, 2] <= 80  # a circle here is at most 80 px wide
+
+    rim = RimCut(sat, value, 1, (255.0 - 60.0, 40.0), 0.5)
+    args = dict(s_se_px=1, t_min_area_px=30, prefilter=narrow, rim=rim)
+    kept, _, _ = find_colour_blobs(labels, ("black", "red"), **args)
+    (circle,) = [c for c in kept if c.blob.colour == "red"]
+    assert abs(circle.blob.centroid_px[0] - 60) < 1.5
+    assert abs(circle.blob.area_px - ellipse.sum()) < 0.1 * ellipse.sum()
+
+
 def test_a_circle_touching_a_wide_dark_floor_is_judged_on_its_own_width():
     ellipse = drawn_ellipse(150, 80, 30, 12, 0) > 0
     labels = np.zeros(ellipse.shape, np.uint8)

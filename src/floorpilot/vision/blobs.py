@@ -282,11 +282,13 @@ def find_colour_blobs(
     pending: list[tuple[Image, NDArray[np.int32], int, NDArray[np.float64]]] = []
 
     def recut(comp: Image, x: int, y: int, k: int) -> list[tuple[Image, NDArray[np.int32]]]:
-        """The parts of a component too wide to be a circle where it is that its rim cut
-        leaves and that could be one (`prefilter` on each part's box): a red circle on a
-        reddish wood floor joined through the grain to a rug beside its sheet parts from
-        them at its own ink level (recall +0.2 to +0.8 points in full to dim light on three
-        seeded accuracy sets, no more false positives)."""
+        """The parts of a component (or of one colour's part of a component of several
+        colours) too wide to be a circle where it is that its rim cut leaves and that could
+        be one (`prefilter` on each part's box): a red circle on a reddish wood floor joined
+        through the grain to a rug beside its sheet parts from them at its own ink level
+        (recall +0.2 to +0.8 points in full to dim light on three seeded accuracy sets, no
+        more false positives), and so does a green circle from a green rug on a dark
+        checker tile (medium recall +0.25 to +0.27 points on each of three seeds)."""
         if rim is None or prefilter is None:
             return []
         parts = rim.parts(comp, x, y, k, t_min_area_px)
@@ -344,8 +346,12 @@ def find_colour_blobs(
     if pending and prefilter is not None:  # every split part judged at once on its width
         rows = np.array([p[1] for p in pending])
         fits = prefilter(rows, np.array([p[3] for p in pending]) + offset)
-        for (_, row, k, _), ok in zip(pending, fits, strict=True):
+        for (part, row, k, _), ok in zip(pending, fits, strict=True):
             if not ok:
+                cut = recut(part, int(row[0]), int(row[1]), k)
+                kept += [measure_component(m, r, names[k], offset_px, size) for m, r in cut]
+                if cut:
+                    continue
                 if dropped < _MAX_REPORTED:
                     rejected += _near_misses(
                         row[None, :], np.array([0]), names[k], offset_px, 1, wrong
