@@ -57,6 +57,6 @@ def test_a_far_destination_joined_at_half_resolution_is_still_searched(monkeypat
     assert found.kind.value == "destination"
     assert math.dist(found.position_m, middle) < 0.1
     with monkeypatch.context() as m:
-        m.setattr(coarse, "_rim_parts", lambda *args, **kwargs: [])
+        m.setattr(coarse, "_parts_a_circle", lambda *args, **kwargs: False)
         assert "blue" not in coarse_boxes(frame, CFG, CAMERA)[0]
         assert [p for p in detect(frame, CFG).patterns if p.colour == "blue"] == []

@@ -3,10 +3,10 @@ full-resolution blobs inside them.
 
 The half-resolution search uses lenient thresholds (thin far circles are diluted there) and
 labels each colour only inside the bounding box of its pixels; a candidate is kept where its
-width could be a pattern circle's at its place in the image, or else the parts of it that its
-rim cut leaves and that could be (a far home or destination seen at an angle joins into one
-piece there). The candidates' boxes are merged into regions, each segmented and labelled once
-at full resolution.
+width could be a pattern circle's at its place in the image, or where its rim cut leaves a
+part that could be (a far home or destination seen at an angle, or a circle and a rug of its
+colour, join into one piece there). The candidates' boxes are merged into regions, each
+segmented and labelled once at full resolution.
 """
 
 from __future__ import annotations
@@ -54,8 +54,9 @@ def coarse_boxes(
 ) -> tuple[dict[str, list[Box]], Thresholds]:
     """Half-resolution search for regions worth a full-resolution look, per colour. A region
     is kept when its width could be a pattern circle's at its place in the image; one too
-    wide is cut at its own rim level first (`RimCut`, as at full resolution; not in a grainy
-    frame), and its parts that could be are kept."""
+    wide is kept whole where its cut at its own rim level (`RimCut`, as at full resolution;
+    not in a grainy frame) leaves a part that could be: the full-resolution search cuts it
+    again, and a box round the part alone cut short a circle still joined to a rug there."""
     small = cv2.resize(frame, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
     hsv = to_hsv(small)
     grain = image_noise(hsv[..., 2])
@@ -101,13 +102,12 @@ def coarse_boxes(
         rows = stats[keep[ok]]
         if rim is not None and np.any(width > hi):
             k = thr.names.index(name)
-            cut = [
-                part
+            parted = [
+                i
                 for i in keep[width > hi].tolist()
-                for part in _rim_parts(rim, labels_cc, stats, i, (bx, by), k, min_area)
+                if _parts_a_circle(rim, labels_cc, stats, i, (bx, by), k, min_area, camera, config)
             ]
-            if cut:
-                rows = np.vstack([rows, _circle_wide(np.array(cut), camera, config)])
+            rows = np.vstack([rows, stats[parted]])
         x, y, bw, bh = (rows[:, j].astype(np.int64) for j in range(4))
         if len(x) == 0:
             continue
@@ -124,7 +124,7 @@ def coarse_boxes(
     return boxes, thr
 
 
-def _rim_parts(
+def _parts_a_circle(
     rim: RimCut,
     labels: Image,
     stats: NDArray[np.int32],
@@ -132,20 +132,21 @@ def _rim_parts(
     offset: tuple[int, int],
     k: int,
     min_area: int,
-) -> list[NDArray[np.int32]]:
-    """The stats rows (half-resolution pixels) of the parts that the rim cut (`RimCut.parts`,
-    colour `k`) leaves of component `i` (`labels`: a crop at `offset`; `stats` in
-    half-resolution pixels): the half-resolution mask's lenient threshold and blur join a
-    far home or destination seen at an angle into one piece too wide for a circle."""
+    camera: CameraModel,
+    config: Config,
+) -> bool:
+    """Whether the rim cut (`RimCut.parts`, colour `k`) of component `i` of the labelled
+    crop `labels` (at `offset`; `stats` in half-resolution pixels), too wide for a circle,
+    leaves a part as wide as a pattern circle could be where it is. The lenient, blurrier
+    half-resolution mask joins a far home or destination seen at an angle, or a circle and
+    a rug of its colour beside its sheet, into one such piece."""
     x, y, w, h = (int(v) for v in stats[i, :4])
     u0, v0 = x - offset[0], y - offset[1]
     comp = np.ascontiguousarray((labels[v0 : v0 + h, u0 : u0 + w] == i).view(np.uint8))
-    return [row for _, row in rim.parts(comp, x, y, k, min_area) or []]
-
-
-def _circle_wide(rows: NDArray[np.int32], camera: CameraModel, config: Config) -> NDArray[np.int32]:
-    """The stats rows (half-resolution pixels) as wide as a pattern circle could be where
-    they are."""
+    parts = rim.parts(comp, x, y, k, min_area)
+    if not parts:
+        return False
+    rows = np.array([row for _, row in parts])
     p = config.patterns
     centres = rows[:, :2] + rows[:, 2:4] / 2.0
     per_m = expected_width_px(np.asarray(2 * centres + 0.5, np.float64), camera)
@@ -153,7 +154,7 @@ def _circle_wide(rows: NDArray[np.int32], camera: CameraModel, config: Config) -
     ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
         width <= 1.9 * p.large_diameter_m * per_m + 6
     )
-    return rows[ok]
+    return bool(np.any(ok))
 
 
 def merge_boxes(boxes: list[Box]) -> list[Box]:
