@@ -70,11 +70,9 @@ def coarse_boxes(
     labels = label_image(hsv, coarse)
     rim = None  # as at full resolution: a component too wide is cut at its own rim level
     if config.detector.rim_level > 0 and not thr.noisy:
-        current = tuple(
-            255.0 - g if coarse.dark_bits & coarse.bit(name) else float(s)
-            for name, s, g in zip(coarse.names, coarse.s_min, coarse.v_gate, strict=True)
+        rim = RimCut(
+            hsv[..., 1], hsv[..., 2], coarse.dark_bits, coarse.strengths, config.detector.rim_level
         )
-        rim = RimCut(hsv[..., 1], hsv[..., 2], coarse.dark_bits, current, config.detector.rim_level)
     h, w = frame.shape[:2]
     p = config.patterns
     min_area = max(2, config.detector.t_min_area_px // 8)

@@ -32,7 +32,15 @@ from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.result import Blob, GroupRejection, RejectedGroup
 
-__all__ = ["Grouping", "PaperShares", "Ring", "group_metric", "group_paper", "known_score"]
+__all__ = [
+    "CIRCLE_SIZES",
+    "Grouping",
+    "PaperShares",
+    "Ring",
+    "group_metric",
+    "group_paper",
+    "known_score",
+]
 
 
 @dataclass(frozen=True)
@@ -124,7 +132,7 @@ def known_score(
     small, large; home, destination: tail, middle, head), or None when they no longer pass
     its tests (size classes, spacing, line, size difference, least score)."""
     sp, tol = patterns.spacing_m, detector.spacing_tolerance
-    want = _CLASSES[kind]
+    want = CIRCLE_SIZES[kind]
     if len(rings) != len(want) or any(r.size is not z for r, z in zip(rings, want, strict=True)):
         return None
     if any(abs(_dist(a, b) - sp) > tol * sp for a, b in itertools.pairwise(rings)):
@@ -141,7 +149,8 @@ def known_score(
     return score if score >= detector.min_score else None
 
 
-_CLASSES = {
+# each kind's circles tail to head (a grouping's rings, a detected pattern's circles)
+CIRCLE_SIZES = {
     PatternKind.PATH: (CircleSize.SMALL, CircleSize.LARGE),
     PatternKind.HOME: (CircleSize.SMALL, CircleSize.LARGE, CircleSize.SMALL),
     PatternKind.DESTINATION: (CircleSize.LARGE, CircleSize.SMALL, CircleSize.LARGE),

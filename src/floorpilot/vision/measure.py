@@ -11,17 +11,10 @@ from floorpilot.geometry.measures import (
     travel_turn_rad,
 )
 from floorpilot.patterns.layout import CircleSize, PatternKind
-from floorpilot.vision.group import Grouping, Ring
+from floorpilot.vision.group import CIRCLE_SIZES, Grouping, Ring
 from floorpilot.vision.result import DetectedCircle, DetectedPattern
 
 __all__ = ["measure_grouping"]
-
-
-_SIZES = {
-    PatternKind.PATH: (CircleSize.SMALL, CircleSize.LARGE),
-    PatternKind.HOME: (CircleSize.SMALL, CircleSize.LARGE, CircleSize.SMALL),
-    PatternKind.DESTINATION: (CircleSize.LARGE, CircleSize.SMALL, CircleSize.LARGE),
-}
 
 
 def _circle(ring: Ring, size: CircleSize) -> DetectedCircle:
@@ -53,7 +46,7 @@ def measure_grouping(g: Grouping) -> DetectedPattern:
         kind=g.kind,
         colour=g.colour,
         direction=g.direction,
-        circles=tuple(_circle(r, z) for r, z in zip(g.rings, _SIZES[g.kind], strict=True)),
+        circles=tuple(_circle(r, z) for r, z in zip(g.rings, CIRCLE_SIZES[g.kind], strict=True)),
         position_m=ref.ground_m,
         d_l_m=d_l,
         a_l_rad=bearing_rad(ref.ground_m),
