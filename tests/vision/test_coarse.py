@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -13,6 +12,7 @@ from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.vision import detect
 from floorpilot.vision.coarse import coarse_boxes
+from vision.supersampled import Floor
 
 CFG = load_config()
 CAMERA = CameraModel.from_config(CFG.camera)
@@ -22,23 +22,16 @@ BLUE_BGR = (150, 40, 30)
 def _far_destination(middle_m: tuple[float, float], angle_deg: float) -> NDArray[np.uint8]:
     """Grey floor, a pale sheet, a blue destination (large, small, large) whose line is
     `angle_deg` off the view: 4× supersampled and blurred like a webcam's optics."""
-    k = 4
-    big = np.full((480 * k, 640 * k, 3), 120, np.uint8)
-    t = np.linspace(0, math.tau, 96, endpoint=False)
-
-    def fill(centre: tuple[float, float], r: float, bgr: tuple[int, int, int]) -> None:
-        rim = np.column_stack([centre[0] + r * np.cos(t), centre[1] + r * np.sin(t)])
-        uv = CAMERA.ground_to_pixel(rim).uv_px * k
-        cv2.fillPoly(big, [np.round(uv).astype(np.int32)], bgr)
-
+    floor = Floor(CAMERA)
     a, sp = math.radians(angle_deg), CFG.patterns.spacing_m
     step = (sp * math.cos(a), sp * math.sin(a))
-    fill(middle_m, 0.45, (205, 210, 212))  # the sheet
+    floor.disc(middle_m, 0.45, (205, 210, 212))  # the sheet
     for j, d in ((-1, CFG.patterns.large_diameter_m), (0, CFG.patterns.small_diameter_m)):
         for side in (j, -j):
-            fill((middle_m[0] + side * step[0], middle_m[1] + side * step[1]), d / 2, BLUE_BGR)
-    frame = cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
-    return np.asarray(cv2.GaussianBlur(frame, (0, 0), 0.8), np.uint8)
+            floor.disc(
+                (middle_m[0] + side * step[0], middle_m[1] + side * step[1]), d / 2, BLUE_BGR
+            )
+    return floor.frame()
 
 
 def test_a_far_destination_joined_at_half_resolution_is_still_searched(monkeypatch):

@@ -18,6 +18,7 @@ from floorpilot.vision.group import Ring
 from floorpilot.vision.per_colour import _lone_part
 from floorpilot.vision.result import Blob, BlobRejection
 from floorpilot.vision.split import split_merged
+from vision.supersampled import Floor
 
 CFG = load_config()
 CAMERA = CameraModel.from_config(CFG.camera)
@@ -30,13 +31,8 @@ def _washed_out_pair(
     """Grey floor, a pale sheet, a red far path pair whose small circle keeps its ink only
     on its far side (beyond `1 - inked_share` of its width) and is pale elsewhere, as JPEG
     and blur wash out a far sliver's tips: 4× supersampled and blurred, then quantised."""
-    k = 4
-    big = np.full((480 * k, 640 * k, 3), 120, np.uint8)
-    t = np.linspace(0, math.tau, 96, endpoint=False)
-
-    def polygon(centre: tuple[float, float], r: float) -> NDArray[np.int32]:
-        rim = np.column_stack([centre[0] + r * np.cos(t), centre[1] + r * np.sin(t)])
-        return np.round(CAMERA.ground_to_pixel(rim).uv_px * k).astype(np.int32)
+    floor = Floor(CAMERA)
+    polygon, big = floor.polygon, floor.big
 
     mid = ((small_m[0] + large_m[0]) / 2, (small_m[1] + large_m[1]) / 2)
     cv2.fillPoly(big, [polygon(mid, 0.3)], (205, 210, 212))  # the sheet
@@ -48,8 +44,7 @@ def _washed_out_pair(
     inked[:, : u0 + round((1 - inked_share) * (u1 - u0))] = 0
     big[inked > 0] = RED_BGR
     cv2.fillPoly(big, [polygon(large_m, CFG.patterns.large_diameter_m / 2)], RED_BGR)
-    frame = cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
-    return np.asarray(cv2.GaussianBlur(frame, (0, 0), 0.8), np.uint8)
+    return floor.frame()
 
 
 def test_a_large_circle_split_from_a_washed_out_small_one_finds_it(monkeypatch):

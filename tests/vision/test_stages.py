@@ -44,6 +44,7 @@ from floorpilot.vision.segment import (
     to_hsv,
 )
 from floorpilot.vision.split import _percentiles, split_merged, split_rows
+from vision.supersampled import Floor
 
 CFG = load_config()
 
@@ -324,17 +325,23 @@ def test_rim_cut_sizes_blurred_ink_and_parts_joined_circles():
     assert len(kept) == 1
 
 
-def test_a_circle_joined_to_the_floors_own_colour_is_cut_back_to_its_width():
-    """A red circle on a reddish wood floor: the grain (saturation 90, over the frame's
-    threshold of 40) joins it to a red rug beside the sheet, and the union is far wider
-    than a circle could be. Its rim cut at its own ink level parts circle and rug, and the
-    circle, a circle's width, is kept; the rug stays too wide."""
+def _circle_by_a_rug() -> tuple[np.ndarray, np.ndarray]:
+    """A red circle's pixels, and the saturation of it, a red rug beside it and a reddish
+    wood's grain (90) joining them, on a floor of 15, blurred."""
     ellipse = drawn_ellipse(60, 80, 30, 10, 0) > 0
     sat = np.full(ellipse.shape, 15, np.float32)
     sat[70:90, 110:200] = 200  # the rug
     sat[78:83, 60:110] = 90  # the wood's grain between them
     sat[ellipse] = 200
-    sat = cv2.GaussianBlur(sat, (0, 0), 1.0).astype(np.uint8)
+    return ellipse, cv2.GaussianBlur(sat, (0, 0), 1.0).astype(np.uint8)
+
+
+def test_a_circle_joined_to_the_floors_own_colour_is_cut_back_to_its_width():
+    """A red circle on a reddish wood floor: the grain (saturation 90, over the frame's
+    threshold of 40) joins it to a red rug beside the sheet, and the union is far wider
+    than a circle could be. Its rim cut at its own ink level parts circle and rug, and the
+    circle, a circle's width, is kept; the rug stays too wide."""
+    ellipse, sat = _circle_by_a_rug()
     labels = np.where(sat >= 40, 1, 0).astype(np.uint8)
 
     def narrow(stats, centroids):
@@ -355,12 +362,7 @@ def test_a_circle_joined_to_the_floors_own_colour_beside_a_dark_tile_is_cut_back
     and is split by colour first: the red part, circle and rug, is still too wide, and its
     rim cut parts them (it was dropped for its width; a green circle beside a green rug on a
     checker floor was lost so)."""
-    ellipse = drawn_ellipse(60, 80, 30, 10, 0) > 0
-    sat = np.full(ellipse.shape, 15, np.float32)
-    sat[70:90, 110:200] = 200  # the rug
-    sat[78:83, 60:110] = 90  # the wood's grain between them
-    sat[ellipse] = 200
-    sat = cv2.GaussianBlur(sat, (0, 0), 1.0).astype(np.uint8)
+    ellipse, sat = _circle_by_a_rug()
     labels = np.where(sat >= 40, 2, 0).astype(np.uint8)  # red: bit 1
     tile = np.zeros(ellipse.shape, bool)
     tile[90:130, 100:200] = True  # under the rug
@@ -554,22 +556,12 @@ def _far_pair_frame(
 ) -> np.ndarray:
     """Grey floor, a pale sheet, a red far path pair: 4× supersampled and blurred like a
     webcam's optics, then quantised."""
-    camera = CameraModel.from_config(CFG.camera)
-    k = 4
-    big = np.full((480 * k, 640 * k, 3), 120, np.uint8)
-    t = np.linspace(0, math.tau, 96, endpoint=False)
-
-    def fill(centre: tuple[float, float], r: float, bgr: tuple[int, int, int]) -> None:
-        rim = np.column_stack([centre[0] + r * np.cos(t), centre[1] + r * np.sin(t)])
-        uv = camera.ground_to_pixel(rim).uv_px * k
-        cv2.fillPoly(big, [np.round(uv).astype(np.int32)], bgr)
-
+    floor = Floor(CameraModel.from_config(CFG.camera))
     mid = ((small_m[0] + large_m[0]) / 2, (small_m[1] + large_m[1]) / 2)
-    fill(mid, 0.3, (205, 210, 212))  # the sheet
-    fill(small_m, CFG.patterns.small_diameter_m / 2, small_bgr)
-    fill(large_m, CFG.patterns.large_diameter_m / 2, (40, 35, 190))
-    frame = cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
-    return cv2.GaussianBlur(frame, (0, 0), 0.8)
+    floor.disc(mid, 0.3, (205, 210, 212))  # the sheet
+    floor.disc(small_m, CFG.patterns.small_diameter_m / 2, small_bgr)
+    floor.disc(large_m, CFG.patterns.large_diameter_m / 2, (40, 35, 190))
+    return floor.frame()
 
 
 def test_a_far_small_circle_is_sized_across_the_view():
