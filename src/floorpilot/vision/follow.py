@@ -97,7 +97,8 @@ def follow(
     found: list[DetectedPattern] = []
     for p, cands in seen:
         own = [None if c is None else next(rings) for c in cands]
-        if own[0] is None and own[1] is not None:  # a path whose small circle washed out
+        if p.kind is PatternKind.PATH and own[0] is None and own[1] is not None:
+            # a path whose small circle washed out in its window
             own[0] = _faint_small(frame, p, own[1], faint(), config, camera)
         now = [r for r in own if r is not None]
         g = _regrouped(p, tuple(now), config) if len(now) == len(own) else None
@@ -137,7 +138,9 @@ def _pattern_now(
 ) -> list[BlobCandidate | None] | None:
     """Pattern `p`'s circles now, in its order (each in its window, or a far path pair
     joined into one blob split back, `_Look.pair`), or None when one is not found or was
-    taken by a pattern before it (`taken`: their boxes, which it adds its own to)."""
+    taken by a pattern before it (`taken`: their boxes, which it adds its own to). A path's
+    small circle alone may be missing (None): `follow` then checks it where it should be
+    (`_faint_small`)."""
     if p.colour not in thr.names or p.colour not in config.patterns.colours:
         return None
     look = _Look(frame, thr, colour_ranges(thr, p.colour), config, size_px)
@@ -205,7 +208,8 @@ class _Look:
         return ordered if ok else None
 
     def window(self, circles: Sequence[DetectedCircle]) -> Box:
-        """The circles' boxes, each padded by `_PAD_PX` or a third of its size, joined."""
+        """The circles' boxes, each padded by `_PAD_PX` or a third of its size (at most
+        `_PAD_MAX_PX`), joined."""
         w, h = self.size_px
         boxes = []
         for c in circles:
@@ -216,7 +220,7 @@ class _Look:
         return u0, v0, min(w - 1, max(b[2] for b in boxes)), min(h - 1, max(b[3] for b in boxes))
 
     def _blob_at(
-        self, window: tuple[int, int, int, int], at_px: tuple[float, float], colour: str
+        self, window: Box, at_px: tuple[float, float], colour: str
     ) -> BlobCandidate | None:
         """The blob of `colour` under or nearest `at_px` in `window`, closed and cut at its
         own rim as a whole search does; None when there is none, or it reaches the window's
