@@ -24,6 +24,7 @@ __all__ = [
     "BlobCandidate",
     "Prefilter",
     "RimCut",
+    "component_crop",
     "components",
     "find_blobs",
     "find_colour_blobs",
@@ -132,7 +133,7 @@ def _pieces(
     out = []
     for j in (np.flatnonzero(stats[1:n, 4] >= t_min_area_px) + 1).tolist():
         sx, sy, sw, sh = stats[j, :4].tolist()
-        part = _crop_of(labels, j, sx, sy, sw, sh)
+        part = component_crop(labels, j, sx, sy, sw, sh)
         row = stats[j].copy()
         row[0] += x
         row[1] += y
@@ -140,7 +141,7 @@ def _pieces(
     return out
 
 
-def _crop_of(labels: Image, j: int, x: int, y: int, w: int, h: int) -> Image:
+def component_crop(labels: Image, j: int, x: int, y: int, w: int, h: int) -> Image:
     """Component `j`'s 0/1 uint8 mask over its box (x, y, w, h) of a label image: the
     comparison's own (contiguous) bytes, read as uint8, with no copy."""
     crop: Image = (labels[y : y + h, x : x + w] == j).view(np.uint8)
@@ -308,7 +309,7 @@ def find_colour_blobs(
 
     for i in big.tolist():
         x, y, w, h = stats[i, :4].tolist()
-        comp = _crop_of(cc, i, x, y, w, h)
+        comp = component_crop(cc, i, x, y, w, h)
         own = labels[y : y + h, x : x + w][comp.view(bool)]  # its pixels' labels
         bits = int(np.bitwise_or.reduce(own, initial=0))
         colours = bits & ~extra_bits

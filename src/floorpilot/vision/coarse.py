@@ -17,9 +17,15 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from floorpilot.config import Config
+from floorpilot.config import Config, PatternsConfig
 from floorpilot.geometry.camera import CameraModel
-from floorpilot.vision.blobs import BlobCandidate, Prefilter, RimCut, find_colour_blobs
+from floorpilot.vision.blobs import (
+    BlobCandidate,
+    Prefilter,
+    RimCut,
+    component_crop,
+    find_colour_blobs,
+)
 from floorpilot.vision.circles import expected_width_px
 from floorpilot.vision.result import RejectedBlob
 from floorpilot.vision.segment import (
@@ -95,8 +101,8 @@ def coarse_boxes(
         centroids = centroids + np.array([bx, by], np.float64)
         per_m = expected_width_px(np.asarray(2 * centroids[keep] + 0.5, np.float64), camera)
         width = 2.0 * stats[keep, 2]
-        hi = 1.9 * p.large_diameter_m * per_m + 6
-        ok = (width >= 0.35 * p.small_diameter_m * per_m) & (width <= hi)
+        lo, hi = _circle_widths_px(per_m, p)
+        ok = (width >= lo) & (width <= hi)
         rows = stats[keep[ok]]
         if rim is not None and np.any(width > hi):
             k = thr.names.index(name)
@@ -140,19 +146,24 @@ def _parts_a_circle(
     a rug of its colour beside its sheet, into one such piece."""
     x, y, w, h = (int(v) for v in stats[i, :4])
     u0, v0 = x - offset[0], y - offset[1]
-    comp = np.ascontiguousarray((labels[v0 : v0 + h, u0 : u0 + w] == i).view(np.uint8))
+    comp = component_crop(labels, i, u0, v0, w, h)
     parts = rim.parts(comp, x, y, k, min_area)
     if not parts:
         return False
     rows = np.array([row for _, row in parts])
-    p = config.patterns
     centres = rows[:, :2] + rows[:, 2:4] / 2.0
     per_m = expected_width_px(np.asarray(2 * centres + 0.5, np.float64), camera)
     width = 2.0 * rows[:, 2]
-    ok = (width >= 0.35 * p.small_diameter_m * per_m) & (
-        width <= 1.9 * p.large_diameter_m * per_m + 6
-    )
-    return bool(np.any(ok))
+    lo, hi = _circle_widths_px(per_m, config.patterns)
+    return bool(np.any((width >= lo) & (width <= hi)))
+
+
+def _circle_widths_px(
+    per_m: NDArray[np.float64], patterns: PatternsConfig
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The least and greatest width (full-resolution pixels, lenient) of a pattern circle's
+    candidate at `per_m` pixels per metre across the view."""
+    return 0.35 * patterns.small_diameter_m * per_m, 1.9 * patterns.large_diameter_m * per_m + 6
 
 
 def merge_boxes(boxes: list[Box]) -> list[Box]:

@@ -33,7 +33,13 @@ from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
-from floorpilot.vision.blobs import BlobCandidate, RimCut, components, measure_component
+from floorpilot.vision.blobs import (
+    BlobCandidate,
+    RimCut,
+    component_crop,
+    components,
+    measure_component,
+)
 from floorpilot.vision.circles import expected_width_px, lateral_radius_m, ring_from_fit, rings_of
 from floorpilot.vision.coarse import Box, coarse_thresholds
 from floorpilot.vision.ellipses import floor_circles
@@ -51,12 +57,12 @@ from floorpilot.vision.segment import (
 from floorpilot.vision.split import split_merged, split_rows
 from floorpilot.vision.verify import third_circle
 
-__all__ = ["Followed", "follow"]
+__all__ = ["Followed", "follow", "padded_box"]
 
 Image = NDArray[Any]
 
-_PAD_PX = 16  # search this far round each circle, or a third of its size ...
-_PAD_MAX_PX = 32  # ... up to this: circles moved at most 30 px between the speed frames
+_PAD_PX = 16  # search this far round each circle, or a third of its size (`padded_box`) ...
+_PAD_MAX_PX = 32  # ... in its window up to this: circles moved at most 30 px between frames
 _AREA_RATIO = 1.6  # a circle's area may change by this factor between frames, either way
 _AXIS_RATIO = 1.3  # ... and each of its axes by this one, give or take `_AXIS_SLACK_PX`
 _AXIS_SLACK_PX = 2.0
@@ -126,6 +132,19 @@ def _faint_small(
     r_small = config.patterns.small_diameter_m / 2
     small = third_circle(frame, lenient, p.colour, centre, r_small, CircleSize.SMALL, camera)
     return small if small is not None and not small.blob.touches_edge else None
+
+
+def padded_box(
+    bbox_px: tuple[int, int, int, int], size_px: tuple[int, int], most_px: int | None = None
+) -> Box:
+    """Where tracking looks for a circle of box `bbox_px` (u0, v0, u1, v1, inclusive): the box
+    padded by `_PAD_PX` or a third of its size (at most `most_px`), within the image."""
+    a0, b0, a1, b1 = bbox_px
+    pad = max(_PAD_PX, (a1 - a0) // 3, (b1 - b0) // 3)
+    if most_px is not None:
+        pad = min(most_px, pad)
+    w, h = size_px
+    return max(0, a0 - pad), max(0, b0 - pad), min(w - 1, a1 + pad), min(h - 1, b1 + pad)
 
 
 def _pattern_now(
@@ -210,14 +229,13 @@ class _Look:
     def window(self, circles: Sequence[DetectedCircle]) -> Box:
         """The circles' boxes, each padded by `_PAD_PX` or a third of its size (at most
         `_PAD_MAX_PX`), joined."""
-        w, h = self.size_px
-        boxes = []
-        for c in circles:
-            a0, b0, a1, b1 = c.bbox_px
-            pad = min(_PAD_MAX_PX, max(_PAD_PX, (a1 - a0) // 3, (b1 - b0) // 3))
-            boxes.append((a0 - pad, b0 - pad, a1 + pad, b1 + pad))
-        u0, v0 = max(0, min(b[0] for b in boxes)), max(0, min(b[1] for b in boxes))
-        return u0, v0, min(w - 1, max(b[2] for b in boxes)), min(h - 1, max(b[3] for b in boxes))
+        boxes = [padded_box(c.bbox_px, self.size_px, _PAD_MAX_PX) for c in circles]
+        return (
+            min(b[0] for b in boxes),
+            min(b[1] for b in boxes),
+            max(b[2] for b in boxes),
+            max(b[3] for b in boxes),
+        )
 
     def _blob_at(
         self, window: Box, at_px: tuple[float, float], colour: str
@@ -237,7 +255,7 @@ class _Look:
         if j is None:
             return None
         x, y, bw, bh = stats[j, :4].tolist()
-        comp: Image = (labels[y : y + bh, x : x + bw] == j).view(np.uint8)
+        comp = component_crop(labels, j, x, y, bw, bh)
         row = stats[j]
         if det.rim_level > 0:  # the rim cut parts a circle from floor of its colour joining it
             rim = RimCut(hsv[..., 1], hsv[..., 2], thr.dark_bits, thr.strengths, det.rim_level)

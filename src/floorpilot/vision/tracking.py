@@ -3,10 +3,10 @@
 First each previous circle is looked for in a small window round it (`follow`). A pattern
 whose circles are not all found so (one cut by its window, one joined to clutter, a faint
 one the partner search's check does not confirm) is searched for in the regions round its
-circles: their boxes padded by `_TRACK_PAD_PX` or a third of the circle's size, segmented
-in full with the previous frame's thresholds. The caller searches the whole frame instead
-when that loses a previous pattern, or a circle reaches the border of the region it was
-found in. A path pair where the previous frame had a path of its colour (`is_known_path`)
+circles: their boxes padded by 16 px or a third of the circle's size (`follow.padded_box`),
+segmented in full with the previous frame's thresholds. The caller searches the whole frame
+instead when that loses a previous pattern, or a circle reaches the border of the region it
+was found in. A path pair where the previous frame had a path of its colour (`is_known_path`)
 is not checked for a third circle again.
 """
 
@@ -23,7 +23,7 @@ from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import PatternKind
 from floorpilot.vision.coarse import Box, merge_boxes, search_regions
-from floorpilot.vision.follow import follow
+from floorpilot.vision.follow import follow, padded_box
 from floorpilot.vision.group import Grouping
 from floorpilot.vision.result import FrameResult
 from floorpilot.vision.segment import Thresholds
@@ -38,8 +38,6 @@ RegionSearch = Callable[
     [Image, Config, CameraModel, dict[str, list[Box]], Thresholds | None, KnownPaths],
     FrameResult,
 ]
-
-_TRACK_PAD_PX = 16  # tracking: search this far (or a third of its size) round each circle
 
 
 def detect_tracked(
@@ -84,9 +82,7 @@ def _search_round(
     boxes: dict[str, list[Box]] = {}
     for p in previous.patterns:
         for c in p.circles:
-            u0, v0, u1, v1 = c.bbox_px
-            pad = max(_TRACK_PAD_PX, (u1 - u0) // 3, (v1 - v0) // 3)
-            box = (max(0, u0 - pad), max(0, v0 - pad), min(w - 1, u1 + pad), min(h - 1, v1 + pad))
+            box = padded_box(c.bbox_px, (w, h))
             if box[0] < box[2] and box[1] < box[3]:  # not a circle said to be off the image
                 boxes.setdefault(p.colour, []).append(box)
     boxes = {k: merge_boxes(v) for k, v in boxes.items()}
