@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from floorpilot.vision.blobs import BlobCandidate, components, measure_component
+from floorpilot.vision.blobs import BlobCandidate, component_crop, components, measure_component
 from floorpilot.vision.result import Blob
 
 __all__ = ["InkLine", "core_bgr", "ink_line", "mixture_mask", "remix"]
@@ -207,5 +207,5 @@ def remix(
     if best == 0 or stats[best, 4] <= cand.blob.area_px:
         return None
     x, y, bw, bh = (int(v) for v in stats[best, :4])
-    part = np.ascontiguousarray((labels[y : y + bh, x : x + bw] == best).astype(np.uint8))
+    part = component_crop(labels, best, x, y, bw, bh)
     return measure_component(part, stats[best], cand.blob.colour, (wu0, wv0), image_size_px)

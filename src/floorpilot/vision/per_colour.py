@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
-from floorpilot.vision.blobs import BlobCandidate, components, measure_component
+from floorpilot.vision.blobs import BlobCandidate, component_crop, components, measure_component
 from floorpilot.vision.circles import expected_width_px, reclosed, retested, rings_of
 from floorpilot.vision.group import Grouping, PaperShares, Ring, group_metric, images_to_m
 from floorpilot.vision.mixture import ink_line, remix
@@ -230,7 +230,7 @@ def _faded_major_px(
     if best == 0 or overlap[best] < _FADED_COVER * b.area_px:
         return None
     x, y, bw, bh = (int(v) for v in stats[best, :4])
-    piece = np.ascontiguousarray((labels[y : y + bh, x : x + bw] == best).astype(np.uint8))
+    piece = component_crop(labels, best, x, y, bw, bh)
     whole = measure_component(piece, stats[best], b.colour, (wu0, wv0), (w, h)).blob
     if whole.touches_edge:
         return None
