@@ -235,6 +235,12 @@ class DetectorConfig(_Model):
         "than the frame's median) in a ring round a pattern's circles; 0 turns the check off "
         "(circles not printed on paper)",
     )
+    sheet_ink: bool = Field(
+        True,
+        description="floorpilot mode: in a dark, grainy frame also find far circles as ink "
+        "between the paper of their sheet, coloured relative to that paper (off for circles "
+        "not printed on pale paper)",
+    )
     adaptive_s_max: int = Field(
         50,
         ge=0,

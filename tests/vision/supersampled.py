@@ -33,6 +33,11 @@ class Floor:
         """Paint a floor disc."""
         cv2.fillPoly(self.big, [self.polygon(centre_m, radius_m)], bgr)
 
+    def fill(self, corners_m: list[tuple[float, float]], bgr: tuple[int, ...]) -> None:
+        """Paint a floor polygon (a sheet, a tile) given by its corners on the floor."""
+        uv = self.camera.ground_to_pixel(np.asarray(corners_m, np.float64)).uv_px
+        cv2.fillPoly(self.big, [np.round(uv * _K).astype(np.int32)], bgr)
+
     def frame(self) -> NDArray[np.uint8]:
         """The 640×480 frame: area-averaged, then blurred (σ 0.8 px)."""
         small = cv2.resize(self.big, (640, 480), interpolation=cv2.INTER_AREA)

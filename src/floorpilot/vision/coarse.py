@@ -38,7 +38,15 @@ from floorpilot.vision.segment import (
     to_hsv,
 )
 
-__all__ = ["Box", "coarse_boxes", "coarse_thresholds", "merge_boxes", "refine", "search_regions"]
+__all__ = [
+    "Box",
+    "coarse_boxes",
+    "coarse_thresholds",
+    "merge_boxes",
+    "refine",
+    "search_regions",
+    "size_prefilter",
+]
 
 Image = NDArray[Any]
 Box = tuple[int, int, int, int]  # u0, v0, u1, v1 inclusive
@@ -188,7 +196,7 @@ def merge_boxes(boxes: list[Box]) -> list[Box]:
 _FEW_COMPONENTS = 16  # up to this many components are judged in plain floats
 
 
-def _size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
+def size_prefilter(camera: CameraModel, config: Config) -> Prefilter:
     """Drop components whose width cannot be a pattern circle's where they are."""
     p = config.patterns
     lo_per_m, hi_per_m = 0.4 * p.small_diameter_m, 1.9 * p.large_diameter_m
@@ -224,7 +232,7 @@ def refine(
     regions = search_regions(boxes, (w, h))
     every = ((1 << len(thr.names)) - 1) | thr.extra_bits
     colour_boxes = [(thr.bit(name), b) for name, bs in boxes.items() for b in bs]
-    prefilter = _size_prefilter(camera, config)
+    prefilter = size_prefilter(camera, config)
     weak_bits = thr.dark_bits | thr.extra_bits if thr.noisy else 0
     current = thr.strengths
     found: dict[str, list[BlobCandidate]] = {}

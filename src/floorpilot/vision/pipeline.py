@@ -24,7 +24,13 @@ from floorpilot.config import CameraConfig, Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.vision.blobs import find_blobs
 from floorpilot.vision.check import check_frame
-from floorpilot.vision.coarse import Box, coarse_boxes, coarse_thresholds, refine
+from floorpilot.vision.coarse import (
+    Box,
+    coarse_boxes,
+    coarse_thresholds,
+    refine,
+    size_prefilter,
+)
 from floorpilot.vision.ellipses import eq17_residual
 from floorpilot.vision.group import Grouping, Ring, group_paper
 from floorpilot.vision.measure import measure_grouping
@@ -46,6 +52,7 @@ from floorpilot.vision.segment import (
     subsampled,
     to_hsv,
 )
+from floorpilot.vision.sheets import sheet_candidates, with_sheet_ink
 from floorpilot.vision.tracking import KnownPaths, detect_tracked
 
 __all__ = ["detect"]
@@ -157,6 +164,7 @@ def _detect_floorpilot(
     pair at one of them is not checked again for a third circle (the whole-frame search,
     every `detector.full_search_every` frames, checks it again)."""
     h, w = frame.shape[:2]
+    whole_frame = boxes is None
     if boxes is None:
         boxes, thr = coarse_boxes(frame, config, camera)
     elif thr is None:
@@ -165,6 +173,9 @@ def _detect_floorpilot(
             to_hsv(sample), config.patterns.colours, s_max=config.detector.adaptive_s_max
         )
     candidates, rejected = refine(frame, boxes, thr, config, camera)
+    if whole_frame and thr.noisy and config.detector.sheet_ink:
+        sheet = sheet_candidates(frame, thr, config, camera, size_prefilter(camera, config))
+        candidates = with_sheet_ink(candidates, sheet)
     groupings: list[Grouping] = []
     rejected_groups: list[RejectedGroup] = []
     frame_thr = thr
