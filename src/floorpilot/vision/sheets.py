@@ -190,6 +190,13 @@ def _washed_out_bits(
     return out
 
 
+def _mean_bgr(image: Image, cc: Image, stats_row: NDArray[np.int32], label: int) -> list[float]:
+    """The mean BGR of component `label`'s pixels (of the labels `cc`) in `image`."""
+    x, y, w, h = stats_row[:4].tolist()
+    inside = cv2.compare(cc[y : y + h, x : x + w], label, cv2.CMP_EQ)  # type: ignore[call-overload]
+    return list(cv2.mean(image[y : y + h, x : x + w], inside)[:3])
+
+
 def _sheet_labels(
     band: Image, thr: Thresholds, config: Config, camera: CameraModel, widths_px: F64
 ) -> Image | None:
@@ -207,22 +214,16 @@ def _sheet_labels(
         return None
     h_band, w_band = band.shape[:2]
     x, y, w, h, area = (stats[:, k].astype(np.int64) for k in range(5))
-    widest = np.array(
-        [np.nanmax(widths_px[y[i] : y[i] + h[i]], initial=0.0) for i in range(n)], np.float64
-    )
+    # a large circle's widest image over a component's rows (at most: over every row above
+    # its last, 0 above the horizon)
+    widest = np.fmax.accumulate(np.nan_to_num(widths_px, nan=0.0))[y + h - 1]
     judged = (area >= config.detector.t_min_area_px) & (w <= _WIDEST * widest + 6)
     judged[0] = False
     keep = np.flatnonzero(judged)
     if len(keep) == 0:
         return None
-    # each component's mean colour, and the paper's round it (its box padded by its height
-    # or 3 px) from running sums of the paper's pixels
-    flat = cc.ravel()
-    counts = np.bincount(flat, minlength=n).astype(np.float64)
-    ink_bgr = (
-        np.stack([np.bincount(flat, band[..., c].ravel(), minlength=n) for c in range(3)], axis=1)
-        / np.maximum(counts, 1.0)[:, None]
-    )
+    # the paper's mean colour round each component (its box padded by its height or 3 px),
+    # from running sums of the paper's pixels
     paper_sum = cv2.integral(cv2.bitwise_and(band, band, mask=paper), sdepth=cv2.CV_64F)
     paper_count = cv2.integral(paper, sdepth=cv2.CV_64F)
     pad = np.maximum(3, h)
@@ -238,7 +239,8 @@ def _sheet_labels(
     keep = np.flatnonzero(judged)
     if len(keep) == 0:
         return None
-    hue, chroma, light = relative_colours(ink_bgr[keep], paper_bgr[keep])
+    ink_bgr = np.array([_mean_bgr(band, cc, stats[i], i) for i in keep.tolist()], np.float64)
+    hue, chroma, light = relative_colours(ink_bgr, paper_bgr[keep])
     bits = _colour_bits(hue, chroma, config, thr)
     bits[light < _INK_LIGHT_MIN] = 0
     bits = _washed_out_bits(
