@@ -20,6 +20,7 @@ from floorpilot.vision.sheets import (
     FAR_WIDTH_PX,
     between_paper,
     far_band,
+    paper_level,
     paper_mask,
     relative_colours,
     sheet_candidates,
@@ -153,14 +154,30 @@ def test_between_paper_needs_paper_on_both_sides_within_reach():
     assert not between_paper(rows, 1, 7)[5, 2]  # paper below only 7 px on, past its reach
 
 
+def test_paper_level_is_the_brightest_pale_surface():
+    """On a dark coloured floor, 1.5 × the median; on a light pale floor nearly as bright as
+    the paper, the 98th percentile of the pale pixels' V (the paper's); with under 100 pale
+    pixels, 1.5 × the median again."""
+    dark = np.zeros((10, 100, 3), np.uint8)
+    dark[...] = (10, 120, 40)  # a dark, coloured floor
+    dark[:2] = (0, 20, 80)  # paper
+    assert paper_level(dark, 40.0) == 60.0
+    light = np.zeros((10, 100, 3), np.uint8)
+    light[...] = (0, 20, 68)
+    light[0, :30] = (0, 15, 76)  # 3 % of the pixels: paper
+    assert paper_level(light, 68.0) == 76.0
+    few = light[:1, :90]
+    assert paper_level(few, 68.0) == 1.5 * 68.0
+
+
 def test_paper_mask_is_bright_pale_and_not_speckle():
     hsv = np.zeros((5, 12, 3), np.uint8)
     hsv[..., 2] = 40  # the floor at the median
     hsv[1, 2:8] = (0, 20, 90)  # paper: bright, pale
     hsv[2, 2:8] = (60, 120, 90)  # bright but coloured
-    hsv[3, 2:8] = (0, 20, 55)  # pale but under 1.5 × the median
+    hsv[3, 2:8] = (0, 20, 55)  # pale but under the paper level
     hsv[4, 10] = (0, 20, 90)  # a lone bright speckle
-    mask = paper_mask(hsv, 40.0)
+    mask = paper_mask(hsv, 60.0)
     assert mask[1, 2:8].all()
     assert not mask[2:].any()
 

@@ -34,6 +34,7 @@ __all__ = [
     "colour_in_ranges",
     "colour_mask",
     "colour_ranges",
+    "histogram_quantile",
     "image_noise",
     "is_noisy",
     "label_image",
@@ -101,7 +102,7 @@ def image_noise(v: Image) -> float:
     the dark at full gain; floor texture adds less than gain does)."""
     rows = np.ascontiguousarray(v[::4])
     second = cv2.convertScaleAbs(cv2.filter2D(rows, cv2.CV_16S, _SECOND_DIFF))
-    return _percentile(cv2.calcHist([second], [0], None, [256], [0, 256]), 0.5)
+    return histogram_quantile(cv2.calcHist([second], [0], None, [256], [0, 256]), 0.5)
 
 
 def to_hsv(bgr: Image) -> Image:
@@ -216,7 +217,7 @@ def subsampled(image: Image, step: int) -> Image:
     return np.ascontiguousarray(image[::step, ::step])
 
 
-def _percentile(hist: NDArray[Any], q: float) -> float:
+def histogram_quantile(hist: NDArray[Any], q: float) -> float:
     """The q-quantile (0–1) of a 256-bin histogram."""
     cum = np.cumsum(hist.ravel())
     total = float(cum[-1])
@@ -227,7 +228,7 @@ def _floor_level(hist: NDArray[Any], robust: bool) -> float:
     """The top of the floor's saturation in a hue band: the 75th percentile, unless ink fills
     much of the band (a pattern close in front), when the lower half's spread says where the
     floor ends (median + 2 × (median − 25th percentile))."""
-    p25, p50, p75 = (_percentile(hist, q) for q in (0.25, 0.5, 0.75))
+    p25, p50, p75 = (histogram_quantile(hist, q) for q in (0.25, 0.5, 0.75))
     if not robust:
         return p75
     return min(p75, p50 + 2.0 * (p50 - p25))
@@ -252,7 +253,7 @@ def adaptive_thresholds(
     the hue bands by `NOISY_BAND_SCALE` (its casts and chroma noise move ink hues) and reads
     the floor's level robustly to ink filling the band."""
     hsv = np.ascontiguousarray(hsv)
-    median_v = _percentile(cv2.calcHist([hsv], [2], None, [256], [0, 256]), 0.5)
+    median_v = histogram_quantile(cv2.calcHist([hsv], [2], None, [256], [0, 256]), 0.5)
     v_gate = max(12, int(HUE_V_GATE * median_v))
     bright = cv2.compare(hsv[..., 2], v_gate, cv2.CMP_GE)  # type: ignore[call-overload]
     grain = image_noise(hsv[..., 2]) if noise_v is None else noise_v

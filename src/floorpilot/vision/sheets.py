@@ -7,8 +7,9 @@ wash out: it stays the brightest pale surface in view. So, in a grainy frame's f
 (the rows where a large circle images at most `FAR_WIDTH_PX` wide), ink is found as what
 lies between paper:
 
-1. paper: pixels at least `PAPER_V_RATIO` × the frame's median V and at most `PAPER_S_MAX`
-   in S, opened along rows (the floor's lone bright speckles are not paper);
+1. paper: pale pixels (S at most `PAPER_S_MAX`) at least `PAPER_V_RATIO` × the frame's
+   median V, or as bright as the brightest 2 % of the pale pixels where that is less (on a
+   light floor), opened along rows (the floor's lone bright speckles are not paper);
 2. between paper: pixels with paper on both sides within a large circle's image width along
    their row, or within its image height along their column (`between_paper`);
 3. ink: those of them that are not paper and are darker than the paper level by a fifth, or
@@ -41,16 +42,18 @@ from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.vision.blobs import BlobCandidate, Prefilter, components, find_colour_blobs
 from floorpilot.vision.circles import expected_width_px
-from floorpilot.vision.segment import Thresholds, to_hsv
+from floorpilot.vision.segment import Thresholds, histogram_quantile, to_hsv
 
 __all__ = [
     "CHROMA_MIN",
     "FAR_WIDTH_PX",
     "HUE_REACH_DEG",
+    "PAPER_QUANTILE",
     "PAPER_S_MAX",
     "PAPER_V_RATIO",
     "between_paper",
     "far_band",
+    "paper_level",
     "paper_mask",
     "relative_colours",
     "sheet_candidates",
@@ -63,6 +66,9 @@ F64 = NDArray[np.float64]
 FAR_WIDTH_PX = 90.0  # the far band: rows where a large circle images at most this wide
 PAPER_V_RATIO = 1.5  # paper: V at least this × the frame's median ...
 PAPER_S_MAX = 55  # ... and S at most this (chroma noise of white paper at full gain)
+PAPER_QUANTILE = 0.98  # ... or V at least this quantile of the pale pixels' where lower
+_PALE_MIN_PX = 100  # pale pixels needed to take their quantile
+_PAPER_MIN_PX = 200  # pale pixels at PAPER_V_RATIO × the median that are paper enough
 HUE_REACH_DEG = 35.0  # an ink's paper-relative hue: at most this far from its colour's
 CHROMA_MIN = 20 / 255  # ... and its chroma, (max − min) / max of the relative BGR, at least
 _INK_V_RATIO = 0.8  # ink: V under this × the paper threshold, or ...
@@ -86,11 +92,24 @@ def far_band(camera: CameraModel, large_diameter_m: float, size_px: tuple[int, i
     return np.asarray(expected_width_px(rows, camera) * large_diameter_m, np.float64)
 
 
-def paper_mask(hsv: Image, median_v: float) -> Image:
-    """0/1 mask of paper: bright (V ≥ `PAPER_V_RATIO` × `median_v`) and pale (S ≤
+def paper_level(hsv: Image, median_v: float) -> float:
+    """The least V of paper in `hsv` (the far band): `PAPER_V_RATIO` × the frame's median
+    where at least `_PAPER_MIN_PX` pale pixels (S ≤ `PAPER_S_MAX`) are so bright; else (a
+    light floor nearly as bright as the paper on it: V 75 against a median of 68) the
+    `PAPER_QUANTILE` of the pale pixels' V, the brightest pale surface in view."""
+    level = PAPER_V_RATIO * median_v
+    pale = cv2.compare(hsv[..., 1], PAPER_S_MAX, cv2.CMP_LE)  # type: ignore[call-overload]
+    hist = cv2.calcHist([hsv], [2], pale, [256], [0, 256]).ravel()
+    if float(hist.sum()) < _PALE_MIN_PX or float(hist[math.ceil(level) :].sum()) >= _PAPER_MIN_PX:
+        return level
+    return min(level, histogram_quantile(hist, PAPER_QUANTILE))
+
+
+def paper_mask(hsv: Image, level_v: float) -> Image:
+    """0/1 mask of paper: bright (V ≥ `level_v`, `paper_level`) and pale (S ≤
     `PAPER_S_MAX`), opened by 3 px along rows."""
     s, v = hsv[..., 1], hsv[..., 2]
-    paper = ((v >= PAPER_V_RATIO * median_v) & (s <= PAPER_S_MAX)).astype(np.uint8)
+    paper = ((v >= level_v) & (s <= PAPER_S_MAX)).astype(np.uint8)
     return np.asarray(cv2.morphologyEx(paper, cv2.MORPH_OPEN, np.ones((1, 3), np.uint8)))
 
 
@@ -204,8 +223,8 @@ def _sheet_labels(
     band's rows), or None where there is none."""
     p = config.patterns
     hsv = to_hsv(band)
-    paper = paper_mask(hsv, thr.median_v)
-    level = PAPER_V_RATIO * thr.median_v
+    level = paper_level(hsv, thr.median_v)
+    paper = paper_mask(hsv, level)
     ink = _sheets(paper, widths_px, camera, p.large_diameter_m) & (1 - paper)
     s, v = hsv[..., 1], hsv[..., 2]
     ink &= ((v < _INK_V_RATIO * level) | (s > PAPER_S_MAX + _INK_S_MARGIN)).astype(np.uint8)
