@@ -8,8 +8,9 @@ wash out: it stays the brightest pale surface in view. So, in a grainy frame's f
 lies between paper:
 
 1. paper: pale pixels (S at most `PAPER_S_MAX`) at least `PAPER_V_RATIO` × the frame's
-   median V, or as bright as the brightest 2 % of the pale pixels where that is less (on a
-   light floor), opened along rows (the floor's lone bright speckles are not paper);
+   median V or, where hardly any pale pixel is so bright (a light floor), as bright as the
+   brightest 2 % of them (`paper_level`), opened along rows (the floor's lone bright
+   speckles are not paper);
 2. between paper: pixels with paper on both sides within a large circle's image width along
    their row, or within its image height along their column (`between_paper`);
 3. ink: those of them that are not paper and are darker than the paper level by a fifth, or
@@ -17,8 +18,10 @@ lies between paper:
 4. colour: each ink component's mean colour divided by the mean of the paper round it (the
    sheet is the white reference: the illuminant's cast and the camera's white balance
    cancel), named by hue — within `HUE_REACH_DEG` of a route colour's, with a chroma of at
-   least `CHROMA_MIN` — and a smaller component whose colour washed out takes the colour of
-   a larger coloured one about one spacing away (a far small circle beside its large one).
+   least `CHROMA_MIN` and its lightest channel at least `_INK_LIGHT_MIN` of the paper's (a
+   coloured ink reflects its own colour; a dark tile or a shadow is dark in every channel)
+   — and a smaller component whose colour washed out takes the colour of a larger coloured
+   one about one spacing away (a far small circle beside its large one).
 
 Colours segmented by value (black) are left to the thresholds: a checker floor's dark tiles
 between its light ones are ink on paper by this measure, and black ink is found by its
@@ -70,10 +73,10 @@ PAPER_QUANTILE = 0.98  # ... or V at least this quantile of the pale pixels' whe
 _PALE_MIN_PX = 100  # pale pixels needed to take their quantile
 _PAPER_MIN_PX = 200  # pale pixels at PAPER_V_RATIO × the median that are paper enough
 HUE_REACH_DEG = 35.0  # an ink's paper-relative hue: at most this far from its colour's
-CHROMA_MIN = 20 / 255  # ... and its chroma, (max − min) / max of the relative BGR, at least
-_INK_V_RATIO = 0.8  # ink: V under this × the paper threshold, or ...
+CHROMA_MIN = 20 / 255  # ... its chroma, (max − min) / max of the relative BGR, at least
+_INK_LIGHT_MIN = 0.4  # ... and its lightest channel at least this of the paper's
+_INK_V_RATIO = 0.8  # ink: V under this × the paper level, or ...
 _INK_S_MARGIN = 25  # ... S this far above the paper's most
-_INK_LIGHT_MIN = 0.4  # ... and lighter than this in its lightest channel, relative to the paper
 _STRIPS = 4  # the far band is searched in this many strips, each with its own reach
 _REACH_WIDTHS = 1.15  # reach along a row: this × a large circle's image width, + 2 px
 _PAPER_REF_MIN_PX = 8  # paper pixels round a component needed to judge its colour
