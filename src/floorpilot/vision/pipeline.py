@@ -2,8 +2,10 @@
 
 floorpilot mode works coarse to fine so that the full frame is touched only twice (one
 2× reduction, one small HSV pass): candidate regions are found on the half-resolution frame
-with lenient thresholds, then each region is segmented at full resolution (`coarse`), and
-each colour's blobs become rings, groupings and checked patterns (`per_colour`). With
+with lenient thresholds, then each region is segmented at full resolution (`coarse`); in a
+dark, grainy frame the far circles found as ink between the paper of their sheets join
+them (`sheets`, one HSV pass over the far band); and each colour's blobs become rings,
+groupings and checked patterns (`per_colour`). With
 `previous`, only the regions around the previous frame's circles are searched first
 (`tracking`); when that does not find every previous pattern, the full frame is searched.
 paper mode runs the published pipeline on the full frame.
