@@ -88,10 +88,12 @@ def third_circle(
     like: Callable[[], InkLine | None] | None = None,
 ) -> Ring | None:
     """The circle of `colour` expected at `centre_m` (robot frame) if the frame shows one.
-    `ink_of(crop)`: which pixels of a BGR crop are ink (default: `thr`'s mask of `colour`).
-    `like()`: the ink line (paper to ink) of a circle of the same pattern, asked for once the
-    circle is found; the inkiest of its pixels must then reach `_REACH` of the way along it
-    (`ink_reach`). None (or a line too faint to measure): not judged."""
+    `ink_of(crop)`: which pixels of a BGR crop are ink, each judged on its own (default:
+    `thr`'s mask of `colour`). `like()`: the ink line (paper to ink) of a circle of the same
+    pattern, asked for once the circle is found; the inkiest of its pixels must then reach
+    `_REACH` of the way along it (`ink_reach`). None (or a line too faint to measure): not
+    judged. The disc's own box is judged first: most places checked hold no circle, and
+    the ring round it is looked at only where the disc is filled."""
     px = camera.ground_to_pixel(floor_rim_m(*centre_m, radius_m, _RIM_POINTS))
     if not np.all(px.valid):
         return None  # not wholly in view: nothing to check
@@ -99,11 +101,16 @@ def third_circle(
     h, w = frame.shape[:2]
     u0, v0 = np.floor(uv.min(axis=0)).astype(int)
     u1, v1 = np.ceil(uv.max(axis=0)).astype(int)
+    ink_in = ink_of or colour_ink(thr, colour)
+    if not _disc_filled(
+        frame, ink_in, uv, (max(0, u0), max(0, v0), min(w - 1, u1), min(h - 1, v1))
+    ):
+        return None
     pad_u, pad_v = max(3, (u1 - u0) // 3), max(3, v1 - v0)
     wu0, wv0 = max(0, u0 - pad_u), max(0, v0 - pad_v)
     wu1, wv1 = min(w - 1, u1 + pad_u), min(h - 1, v1 + pad_v)
     crop = np.ascontiguousarray(frame[wv0 : wv1 + 1, wu0 : wu1 + 1])
-    ink = (ink_of or colour_ink(thr, colour))(crop)
+    ink = ink_in(crop)
     disc = np.zeros(ink.shape, np.uint8)
     rim = uv - (wu0, wv0)
     cv2.fillPoly(disc, [np.round(rim).astype(np.int32)], 1)
@@ -136,6 +143,23 @@ def third_circle(
     blob = Blob(colour, float(m["m00"]), centroid, bbox, axes, angle, touches_border(bbox, (w, h)))
     gx, gy = (float(v) for v in ground.xy_m[0])
     return Ring(blob, (gx, gy), radius_m, size, filled / area)
+
+
+def _disc_filled(
+    frame: Image,
+    ink_of: Callable[[Image], NDArray[np.bool_]],
+    rim_px: NDArray[np.float64],
+    box: tuple[int, int, int, int],
+) -> bool:
+    """Whether the disc of outline `rim_px` (image pixels; `box` its bounding box, u0, v0,
+    u1, v1) is filled with ink as `third_circle` requires (`_FILLED` of it, and 4 pixels)."""
+    u0, v0, u1, v1 = box
+    crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
+    disc = np.zeros(crop.shape[:2], np.uint8)
+    cv2.fillPoly(disc, [np.round(rim_px - (u0, v0)).astype(np.int32)], 1)
+    inside = disc > 0
+    filled = int(np.count_nonzero(ink_of(crop) & inside))
+    return filled >= 4 and filled >= _FILLED * max(1, int(np.count_nonzero(inside)))
 
 
 def complete_triples(
