@@ -16,6 +16,7 @@ from floorpilot.patterns.layout import PatternKind
 from floorpilot.vision import detect
 from floorpilot.vision.blobs import measure_component
 from floorpilot.vision.coarse import size_prefilter
+from floorpilot.vision.result import BlobRejection
 from floorpilot.vision.sheets import (
     FAR_WIDTH_PX,
     between_paper,
@@ -81,6 +82,40 @@ def test_a_washed_out_far_path_is_found_between_its_paper():
     assert without <= 1
 
 
+def test_sheet_ink_too_narrow_for_a_circle_is_rejected_with_its_reason():
+    """A green tape strip 5 px wide on a sheet 2.4 m ahead is ink between paper, too narrow
+    for any circle there: the sheet pass reports it as a rejected blob (`wrong_size`) beside
+    what the thresholds report, in each of four seeded frames."""
+    x_m = 2.4
+    floor = Floor(CAMERA)
+    floor.big[:] = FLOOR_BGR
+    floor.fill(
+        [(x_m - 0.15, -0.21), (x_m + 0.15, -0.21), (x_m + 0.15, 0.21), (x_m - 0.15, 0.21)],
+        PAPER_BGR,
+    )
+    (u, _), (_, v_far), (_, v_near) = CAMERA.ground_to_pixel(
+        np.array([[x_m, 0.0], [x_m + 0.15, 0.0], [x_m - 0.15, 0.0]])
+    ).uv_px
+    k = 4  # Floor's supersampling
+    strip = (
+        (round(k * (u - 2.5)), round(k * (v_far + 2))),
+        (round(k * (u + 2.5)), round(k * (v_near - 2))),
+    )
+    cv2.rectangle(floor.big, *strip, (30, 52, 30), -1)
+
+    def narrow(result) -> int:
+        return sum(
+            r.blob.colour == "green"
+            and r.reason is BlobRejection.WRONG_SIZE
+            and abs(r.blob.centroid_px[0] - u) < 5
+            for r in result.rejected_blobs
+        )
+
+    for seed in range(4):
+        frame = _grainy(floor, 7.0, seed)
+        assert narrow(detect(frame, CFG)) == narrow(detect(frame, OFF)) + 1
+
+
 def test_a_neutral_checker_floor_gives_no_sheet_ink():
     """Dark tiles between light ones are 'ink between paper', but of no colour and far
     darker than any coloured ink in its own channel: no candidate, no pattern."""
@@ -97,7 +132,7 @@ def test_a_neutral_checker_floor_gives_no_sheet_ink():
     result = detect(frame, CFG)
     assert result.thresholds is not None
     assert result.thresholds.noisy
-    cands = sheet_candidates(frame, result.thresholds, CFG, CAMERA, size_prefilter(CAMERA, CFG))
+    cands, _ = sheet_candidates(frame, result.thresholds, CFG, CAMERA, size_prefilter(CAMERA, CFG))
     assert cands == []
     assert result.patterns == ()
 

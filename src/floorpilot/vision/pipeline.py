@@ -176,8 +176,11 @@ def _detect_floorpilot(
         )
     candidates, rejected = refine(frame, boxes, thr, config, camera)
     if whole_frame and thr.noisy and config.detector.sheet_ink:
-        sheet = sheet_candidates(frame, thr, config, camera, size_prefilter(camera, config))
+        sheet, dropped = sheet_candidates(
+            frame, thr, config, camera, size_prefilter(camera, config)
+        )
         candidates = with_sheet_ink(candidates, sheet)
+        rejected += dropped
     groupings: list[Grouping] = []
     rejected_groups: list[RejectedGroup] = []
     frame_thr = thr

@@ -45,6 +45,7 @@ from floorpilot.config import Config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.vision.blobs import BlobCandidate, Prefilter, components, find_colour_blobs
 from floorpilot.vision.circles import expected_width_px
+from floorpilot.vision.result import RejectedBlob
 from floorpilot.vision.segment import Thresholds, histogram_quantile, to_hsv
 
 __all__ = [
@@ -277,22 +278,23 @@ def _sheet_labels(
 
 def sheet_candidates(
     frame: Image, thr: Thresholds, config: Config, camera: CameraModel, prefilter: Prefilter
-) -> list[BlobCandidate]:
-    """The blobs of the sheet ink in `frame`'s far band (see the module's docstring); none
-    in a frame whose median brightness is not measured. `prefilter`: the frame's size
-    prefilter of components (`coarse.size_prefilter`)."""
+) -> tuple[list[BlobCandidate], list[RejectedBlob]]:
+    """The blobs of the sheet ink in `frame`'s far band (see the module's docstring), and
+    those of its components rejected on the way (size, for debugging); none in a frame
+    whose median brightness is not measured. `prefilter`: the frame's size prefilter of
+    components (`coarse.size_prefilter`)."""
     if thr.median_v >= 255:
-        return []
+        return [], []
     h, w = frame.shape[:2]
     widths = far_band(camera, config.patterns.large_diameter_m, (w, h))
     far = np.flatnonzero(np.isfinite(widths) & (widths <= FAR_WIDTH_PX))
     if len(far) == 0:
-        return []
+        return [], []
     v_end = int(far.max()) + 1
     labels = _sheet_labels(frame[:v_end], thr, config, camera, widths[:v_end])
     if labels is None:
-        return []
-    kept, _, _ = find_colour_blobs(
+        return [], []
+    kept, rejected, _ = find_colour_blobs(
         labels,
         thr.names,
         s_se_px=0,
@@ -300,7 +302,7 @@ def sheet_candidates(
         image_size_px=(w, h),
         prefilter=prefilter,
     )
-    return kept
+    return kept, rejected
 
 
 def with_sheet_ink(
