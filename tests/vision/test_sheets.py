@@ -21,6 +21,7 @@ from floorpilot.vision.sheets import (
     FAR_WIDTH_PX,
     between_paper,
     far_band,
+    named_bits,
     paper_level,
     paper_mask,
     relative_colours,
@@ -167,6 +168,25 @@ def test_relative_colours_name_the_inks():
     assert np.all(chroma[:3] > 0.2)
     assert chroma[3] < 0.02
     assert np.all(light > 0.7)
+
+
+def test_colours_are_named_and_a_washed_out_neighbour_takes_one():
+    """A green large circle is named by its hue; a washed-out component beside it (one
+    spacing on) takes its colour, a dark one there does not, nor one four spacings away,
+    nor one as large as it; a hueless component alone stays unnamed."""
+    thr = detect(np.full((480, 640, 3), 120, np.uint8), CFG).thresholds
+    assert thr is not None
+    width_px = 40.0  # a large circle's image width there: 0.25 m spacing is 50 px
+    hue = np.array([138.0, 60.0, 60.0, 60.0, 60.0, 60.0])
+    chroma = np.array([0.3, 0.02, 0.02, 0.02, 0.02, 0.02])
+    light = np.array([0.6, 0.8, 0.2, 0.8, 0.8, 0.8])
+    centroids = np.array([[100, 50], [150, 52], [60, 52], [300, 50], [100, 90], [500, 50]], float)
+    areas = np.array([200, 60, 60, 60, 200, 60])
+    bits = named_bits(
+        (hue, chroma, light), centroids, areas, np.full(6, width_px), CFG, thr
+    ).tolist()
+    green = thr.bit("green")
+    assert bits == [green, green, 0, 0, 0, 0]
 
 
 def test_between_paper_needs_paper_on_both_sides_within_reach():

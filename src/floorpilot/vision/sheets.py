@@ -20,8 +20,9 @@ lies between paper:
    cancel), named by hue — within `HUE_REACH_DEG` of a route colour's, with a chroma of at
    least `CHROMA_MIN` and its lightest channel at least `_INK_LIGHT_MIN` of the paper's (a
    coloured ink reflects its own colour; a dark tile or a shadow is dark in every channel)
-   — and a smaller component whose colour washed out takes the colour of a larger coloured
-   one about one spacing away (a far small circle beside its large one).
+   — and a smaller component whose colour washed out (but not a dark one) takes the colour
+   of a larger coloured one about one spacing away (a far small circle beside its large
+   one).
 
 Colours segmented by value (black) are left to the thresholds: a checker floor's dark tiles
 between its light ones are ink on paper by this measure, and black ink is found by its
@@ -57,6 +58,7 @@ __all__ = [
     "PAPER_V_RATIO",
     "between_paper",
     "far_band",
+    "named_bits",
     "paper_level",
     "paper_mask",
     "relative_colours",
@@ -160,7 +162,8 @@ def relative_colours(ink_bgr: F64, paper_bgr: F64) -> tuple[F64, F64, F64]:
     its max (1: as light as the paper in its lightest channel)."""
     ratio = np.asarray(ink_bgr, np.float64) / np.maximum(np.asarray(paper_bgr, np.float64), 1.0)
     hsv = cv2.cvtColor(ratio.astype(np.float32).reshape(-1, 1, 3), cv2.COLOR_BGR2HSV)[:, 0, :]
-    return tuple(hsv[:, k].astype(np.float64) for k in range(3))  # type: ignore[return-value]
+    hue, chroma, light = (np.asarray(hsv[:, k], np.float64) for k in range(3))
+    return hue, chroma, light
 
 
 def _hue_distance_deg(hue_deg: F64, target_deg: float) -> F64:
@@ -176,6 +179,29 @@ def _colour_bits(hue_deg: F64, chroma: F64, config: Config, thr: Thresholds) -> 
         ok = (bits == 0) & (chroma >= CHROMA_MIN)
         ok &= _hue_distance_deg(hue_deg, spec.hue_deg) <= HUE_REACH_DEG
         bits[ok] = thr.bit(name)
+    return bits
+
+
+def named_bits(
+    colours: tuple[F64, F64, F64],
+    centroids_px: F64,
+    areas_px: NDArray[np.int64],
+    widths_px: F64,
+    config: Config,
+    thr: Thresholds,
+) -> NDArray[np.int64]:
+    """Per ink component, the label bit of the route colour it is (0: none), from its
+    paper-relative (hue, chroma, lightness) (`relative_colours`), its centroid and area, and
+    a large circle's image width where it is: named by hue (`HUE_REACH_DEG`, `CHROMA_MIN`),
+    or washed out beside a larger named one (`_washed_out_bits`); never one whose lightest
+    channel is under `_INK_LIGHT_MIN` of the paper's (dark in every channel: a tile, a
+    shadow), named or not."""
+    hue, chroma, light = colours
+    bits = _colour_bits(hue, chroma, config, thr)
+    dark = light < _INK_LIGHT_MIN
+    bits[dark] = 0
+    bits = _washed_out_bits(bits, hue, chroma, centroids_px, areas_px, widths_px, config, thr)
+    bits[dark] = 0
     return bits
 
 
@@ -264,11 +290,7 @@ def _sheet_labels(
         return None
     ink_bgr = np.array([_mean_bgr(band, cc, stats[i], i) for i in keep.tolist()], np.float64)
     hue, chroma, light = relative_colours(ink_bgr, paper_bgr[keep])
-    bits = _colour_bits(hue, chroma, config, thr)
-    bits[light < _INK_LIGHT_MIN] = 0
-    bits = _washed_out_bits(
-        bits, hue, chroma, centroids[keep], area[keep], widest[keep], config, thr
-    )
+    bits = named_bits((hue, chroma, light), centroids[keep], area[keep], widest[keep], config, thr)
     table = np.zeros(n, np.uint8)
     table[keep] = bits.astype(np.uint8)
     if not table.any():
