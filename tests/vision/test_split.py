@@ -12,13 +12,12 @@ from numpy.typing import NDArray
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize
-from floorpilot.vision import detect
 from floorpilot.vision.blobs import BlobCandidate, measure_component
 from floorpilot.vision.group import Ring
 from floorpilot.vision.per_colour import _lone_part
 from floorpilot.vision.result import Blob, BlobRejection
 from floorpilot.vision.split import split_merged
-from vision.supersampled import Floor
+from vision.supersampled import Floor, red_path_needing
 
 CFG = load_config()
 CAMERA = CameraModel.from_config(CFG.camera)
@@ -52,15 +51,9 @@ def test_a_large_circle_split_from_a_washed_out_small_one_finds_it(monkeypatch):
     no ellipse; its cores part the large circle from a sliver under T pixels. The large
     ring alone is kept, and the partner search finds the small circle whole in the
     lenient mask: a path (none without the lone ring)."""
-    import floorpilot.vision.per_colour as per_colour
-
     small_m, large_m = (4.3 - math.sqrt(0.25**2 - 0.1**2), -0.1), (4.3, -0.2)
     frame = _washed_out_pair(small_m, large_m, inked_share=0.4)
-    with monkeypatch.context() as m:
-        m.setattr(per_colour, "_lone_part", lambda *args, **kwargs: False)
-        assert [p for p in detect(frame, CFG).patterns if p.colour == "red"] == []
-    (path,) = [p for p in detect(frame, CFG).patterns if p.colour == "red"]
-    assert path.kind.value == "path"
+    path = red_path_needing(monkeypatch, "_lone_part", lambda *args, **kwargs: False, frame, CFG)
     small, large = path.circles
     assert small.size is CircleSize.SMALL
     assert math.dist(small.ground_m, small_m) < 0.1

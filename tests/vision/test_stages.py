@@ -44,7 +44,7 @@ from floorpilot.vision.segment import (
     to_hsv,
 )
 from floorpilot.vision.split import _percentiles, split_merged, split_rows
-from vision.supersampled import Floor
+from vision.supersampled import Floor, red_path_needing
 
 CFG = load_config()
 
@@ -598,16 +598,10 @@ def test_a_lone_far_large_circle_finds_its_washed_out_small_one(monkeypatch):
     """The small circle's ink is too pale for the frame's threshold at 3.9 m but shows in
     the lenient mask one spacing from its large circle: the pair is still a path (and is
     not without the partner search)."""
-    import floorpilot.vision.per_colour as per_colour
-
     # side by side, and along the view (the small circle's ink then touches the large one's)
     for small_m, large_m in (((3.9, 0.05), (3.9, 0.3)), ((3.95, -0.2), (4.2, -0.2))):
         frame = _far_pair_frame(small_m, large_m, small_bgr=(150, 145, 175))
-        with monkeypatch.context() as m:
-            m.setattr(per_colour, "_lone_large", lambda *args, **kwargs: [])
-            assert [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"] == []
-        (path,) = [p for p in floorpilot_detect(frame, CFG).patterns if p.colour == "red"]
-        assert path.kind.value == "path"
+        path = red_path_needing(monkeypatch, "_lone_large", lambda *args, **kwargs: [], frame, CFG)
         small, large = path.circles
         assert small.size is CircleSize.SMALL
         assert math.dist(small.ground_m, small_m) < 0.06

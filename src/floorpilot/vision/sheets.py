@@ -268,8 +268,7 @@ def _sheet_labels(
     widest = np.fmax.accumulate(np.nan_to_num(widths_px, nan=0.0))[y + h - 1]
     judged = (area >= config.detector.t_min_area_px) & (w <= _WIDEST * widest + 6)
     judged[0] = False
-    keep = np.flatnonzero(judged)
-    if len(keep) == 0:
+    if not judged.any():
         return None
     # the paper's mean colour round each component (its box padded by its height or 3 px),
     # from running sums of the paper's pixels
