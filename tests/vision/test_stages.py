@@ -17,6 +17,7 @@ from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision import detect as floorpilot_detect
 from floorpilot.vision.blobs import (
     RimCut,
+    components,
     find_blobs,
     find_colour_blobs,
     measure_component,
@@ -123,6 +124,40 @@ def test_percentiles_match_numpy(values):
     v = np.array(values, np.uint8)
     qs = (30.0, 50.0, 70.0)
     assert _percentiles(v, qs) == pytest.approx(np.percentile(v, qs), abs=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 90),
+    st.integers(1, 90),
+    st.floats(0.05, 0.7),
+    st.integers(0, 2**32 - 1),
+)
+def test_components_match_plain_int32_labelling(h, w, density, seed):
+    """uint16 labels (Spaghetti) number the components exactly as BBDT's int32 ones do."""
+    mask = (np.random.default_rng(seed).random((h, w)) < density).astype(np.uint8)
+    n, labels, stats, centroids = components(mask)
+    m, want, want_stats, want_centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
+        mask, 8, cv2.CV_32S, cv2.CCL_BBDT
+    )
+    assert n == m
+    assert labels.dtype == np.uint16
+    assert np.array_equal(labels.astype(np.int32), want)
+    assert np.array_equal(stats, want_stats)
+    assert np.allclose(centroids[1:], want_centroids[1:])
+
+
+def test_components_count_every_isolated_pixel_in_either_label_type():
+    """The most components an image can hold (one pixel in each 2 × 2 block): a
+    half-resolution mask fits uint16 labels, a 1920 × 1080 one needs int32."""
+    for h, w, dtype in ((240, 320, np.uint16), (1080, 1920, np.int32)):
+        mask = np.zeros((h, w), np.uint8)
+        mask[::2, ::2] = 1
+        n, labels, stats, _ = components(mask)
+        assert n == (h // 2) * (w // 2) + 1
+        assert labels.dtype == dtype
+        assert int(labels.max()) == n - 1
+        assert np.all(stats[1:, 4] == 1)
 
 
 def test_too_small_blobs_are_reported():

@@ -24,6 +24,7 @@ from floorpilot.vision.blobs import (
     Prefilter,
     RimCut,
     component_crop,
+    components,
     find_colour_blobs,
 )
 from floorpilot.vision.circles import expected_width_px
@@ -98,9 +99,7 @@ def coarse_boxes(
         if cv2.countNonZero(mask) < min_area:
             continue  # no component could be large enough
         bx, by, bw, bh = cv2.boundingRect(mask)  # label only where this colour is
-        n, labels_cc, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
-            mask[by : by + bh, bx : bx + bw], 8, cv2.CV_32S, cv2.CCL_BBDT
-        )
+        n, labels_cc, stats, centroids = components(mask[by : by + bh, bx : bx + bw])
         stats[:, 0] += bx
         stats[:, 1] += by
         keep = np.flatnonzero(stats[1:n, 4] >= min_area) + 1
