@@ -7,14 +7,20 @@ from dataclasses import replace
 
 import cv2
 import numpy as np
+import pytest
 
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.group import Grouping, Ring
-from floorpilot.vision.result import Blob
+from floorpilot.vision.result import Blob, BlobRejection, GroupRejection
 from floorpilot.vision.segment import thresholds_from
-from floorpilot.vision.verify import complete_triples, paper_share, third_circle
+from floorpilot.vision.verify import (
+    blob_paper_shares,
+    complete_triples,
+    paper_share,
+    third_circle,
+)
 
 CFG = load_config()
 CAMERA = CameraModel.from_config(CFG.camera)
@@ -129,20 +135,67 @@ def test_paper_round_a_pattern_is_seen_and_a_floor_motif_has_none():
 
 def test_the_detector_drops_a_pattern_with_no_paper_round_it_unless_told_not_to():
     from floorpilot.vision import detect
-    from floorpilot.vision.result import GroupRejection
 
     beige = (120, 170, 200)
     found = detect(_path_scene(beige, paper=True), CFG)
     assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
     motif = detect(_path_scene(beige, paper=False), CFG)
     assert motif.patterns == ()
-    assert GroupRejection.NO_PAPER in {r.reason for r in motif.rejected_groups}
+    # both discs are thick enough to be judged alone, before any ring or grouping is made
+    assert [r.reason for r in motif.rejected_blobs] == [BlobRejection.NO_PAPER] * 2
+    assert motif.rejected_groups == ()
     painted = CFG.model_copy(
         update={"detector": CFG.detector.model_copy(update={"paper_min": 0.0})}
     )
     assert [p.kind for p in detect(_path_scene(beige, paper=False), painted).patterns] == [
         PatternKind.PATH
     ]
+
+
+def test_a_far_thin_pair_is_judged_for_paper_as_a_grouping():
+    """A path side by side 4 m away images as blobs under 6 px high, whose image ring lies
+    in their blur: they are not judged alone, and their grouping is rejected without paper
+    round it (and found on its sheet)."""
+    from floorpilot.vision import detect
+
+    def scene(paper: bool) -> np.ndarray:
+        frame = np.full((480, 640, 3), (120, 170, 200), np.uint8)
+        if paper:
+            corners = [(3.8, -0.3), (3.8, 0.3), (4.2, 0.3), (4.2, -0.3)]
+            uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
+            cv2.fillPoly(frame, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
+        _draw(frame, (4.0, -0.125), 0.05, RED)
+        _draw(frame, (4.0, 0.125), 0.10, RED)
+        return frame
+
+    found = detect(scene(paper=True), CFG)
+    assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
+    assert max(c.axes_px[1] for c in found.patterns[0].circles) < 6
+    bare = detect(scene(paper=False), CFG)
+    assert bare.patterns == ()
+    assert bare.rejected_blobs == ()
+    assert [g.reason for g in bare.rejected_groups] == [GroupRejection.NO_PAPER]
+
+
+def test_blob_paper_shares_read_the_image_ring_round_each_blob():
+    beige = (120, 170, 200)
+    on_paper, on_floor = _path_scene(beige, paper=True), _path_scene(beige, paper=False)
+    median_v = float(np.median(cv2.cvtColor(on_floor, cv2.COLOR_BGR2HSV)[..., 2]))
+    large = CAMERA.ground_to_pixel([[1.35, 0.0]]).uv_px[0]
+    blob = Blob(
+        "red", 900.0, (float(large[0]), float(large[1])), (0, 0, 1, 1), (90.0, 30.0), 0.0, False
+    )
+    outside = replace(blob, centroid_px=(-500.0, -500.0))
+    paper, floor, unseen = (
+        blob_paper_shares([blob, outside], frame, median_v)
+        for frame in (on_paper, on_floor, on_floor)
+    )
+    assert paper[0] is not None
+    assert paper[0] > 0.8
+    assert floor[0] == 0.0
+    assert paper[1] is None  # no sample in view: nothing to judge
+    assert unseen[1] is None
+    assert blob_paper_shares([], on_paper, median_v) == []
 
 
 def test_a_third_circle_without_paper_round_it_is_a_floor_motif():
@@ -177,24 +230,35 @@ def test_a_third_circle_without_paper_round_it_is_a_floor_motif():
     assert done.kind is PatternKind.HOME
 
 
-def test_a_triple_with_a_circle_off_the_sheet_is_no_home():
+@pytest.mark.parametrize("small_m", [1.1, 3.0])
+def test_a_triple_with_a_circle_off_the_sheet_is_no_home(small_m):
     """A path pattern on its sheet along the view, and a tile's motif disc of the small size
     one spacing to each side of its large circle, across the view, on the bare floor: in
     line and at the spacing, the three would make a home that beats the pair. The discs show
-    none of the paper round the large circle, so they are not on its sheet."""
+    none of the paper round the large circle, so they are not on its sheet: near by, each
+    disc is dropped alone for it (no paper round it at all); 3 m away, where the discs image
+    under 6 px high and are not judged alone, the home grouping is (`off_sheet`)."""
     from floorpilot.vision import detect
-    from floorpilot.vision.result import GroupRejection
 
-    beige = (120, 170, 200)
-    frame = _path_scene(beige, paper=True)  # small at 1.1 m, large at 1.35 m, on A3 paper
+    frame = np.full((480, 640, 3), (120, 170, 200), np.uint8)  # a beige tile
+    corners = [(small_m - 0.15, -0.15), (small_m - 0.15, 0.15)]
+    corners += [(small_m + 0.40, 0.15), (small_m + 0.40, -0.15)]
+    uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
+    cv2.fillPoly(frame, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
+    _draw(frame, (small_m, 0.0), 0.05, RED)
+    _draw(frame, (small_m + 0.25, 0.0), 0.10, RED)
     for side in (-0.25, 0.25):
-        _draw(frame, (1.35, side), 0.05, RED)
+        _draw(frame, (small_m + 0.25, side), 0.05, RED)
     found = detect(frame, CFG)
     assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
     small = found.patterns[0].circles[0]
     assert small.size is CircleSize.SMALL
-    assert math.dist(small.ground_m, (1.1, 0.0)) < 0.05  # the pattern's own small circle
-    assert GroupRejection.OFF_SHEET in {r.reason for r in found.rejected_groups}
+    assert math.dist(small.ground_m, (small_m, 0.0)) < 0.05  # the pattern's own small circle
+    if small_m < 2:
+        assert [r.reason for r in found.rejected_blobs] == [BlobRejection.NO_PAPER] * 2
+    else:
+        assert found.rejected_blobs == ()
+        assert GroupRejection.OFF_SHEET in {r.reason for r in found.rejected_groups}
     unjudged = CFG.model_copy(
         update={"detector": CFG.detector.model_copy(update={"paper_min": 0.0})}
     )

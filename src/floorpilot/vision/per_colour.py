@@ -33,6 +33,7 @@ from floorpilot.vision.segment import Thresholds
 from floorpilot.vision.split import split_merged, split_rows
 from floorpilot.vision.tracking import KnownPaths, is_known_path
 from floorpilot.vision.verify import (
+    blob_paper_shares,
     colour_ink,
     complete_triples,
     cut_circles_fill,
@@ -104,6 +105,9 @@ def _rings(
     t_min = config.detector.t_min_area_px
     rejected: list[RejectedBlob] = []
     unique = _dedupe(cands)
+    if config.detector.paper_min > 0 and thr.median_v < 255:
+        unique, bare = _on_some_paper(unique, frame, thr.median_v)
+        rejected += [RejectedBlob(c.blob, BlobRejection.NO_PAPER) for c in bare]
     rings = []
     faded = None
     # a hue ink's far tips wash out towards the paper's hue; black's lenient mask (by value
@@ -141,6 +145,37 @@ def _rings(
         else:
             rejected.append(RejectedBlob(c.blob, BlobRejection.NOT_ELLIPSE))
     return rings, rejected
+
+
+_BARE_MINOR_PX = 6.0  # a blob at least this thick is dropped when no paper shows round it
+
+
+def _on_some_paper(
+    cands: list[BlobCandidate], frame: Image, median_v: float
+) -> tuple[list[BlobCandidate], list[BlobCandidate]]:
+    """The blobs that may be printed circles, and those that cannot: at least
+    `_BARE_MINOR_PX` thick with not one pixel of the ring round them like paper
+    (`verify.blob_paper_shares`). A floor's own motif discs of a route colour are dropped
+    so before their shape is tested, split or partnered; `verify.on_paper` would reject
+    every grouping of them in the end. A thinner, far blob's ring lies in its blur (two
+    true far circles 1.2 and 2.7 px high showed no paper round them), and a grouping
+    passes on the paper round any of its circles: such blobs are left to that test. In
+    the seed-2024 accuracy set (every other frame) no blob of a found pattern this thick
+    showed no paper but one floor disc that a misplaced path had taken; 60 % of the
+    other blobs in full to medium light, 30 % in dim light and 5 % in the dark did."""
+    thick = [c for c in cands if c.blob.axes_px[1] >= _BARE_MINOR_PX]
+    if not thick:
+        return cands, []
+    shares = dict(
+        zip(
+            map(id, thick), blob_paper_shares([c.blob for c in thick], frame, median_v), strict=True
+        )
+    )
+    bare = [c for c in cands if shares.get(id(c), 1.0) == 0.0]
+    if not bare:
+        return cands, []
+    gone = {id(c) for c in bare}
+    return [c for c in cands if id(c) not in gone], bare
 
 
 _LONE_MINOR = 0.75  # a large ring split off alone: at least this × a large circle's height there

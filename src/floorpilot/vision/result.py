@@ -54,6 +54,7 @@ class BlobRejection(StrEnum):
     OFF_FLOOR = "off_floor"  # its rim does not back-project onto the floor
     WRONG_SIZE = "wrong_size"  # its floor radius matches neither circle size
     CUT_BY_EDGE = "cut_by_edge"  # too little of it inside the image to measure
+    NO_PAPER = "no_paper"  # no pixel round it looks like the paper patterns are printed on
 
 
 class GroupRejection(StrEnum):

@@ -34,6 +34,7 @@ from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import Thresholds, label_image, to_hsv
 
 __all__ = [
+    "blob_paper_shares",
     "colour_ink",
     "complete_triples",
     "cut_circles_fill",
@@ -235,6 +236,9 @@ _PAPER_SAMPLES = np.vstack(
     ]
 )
 _PAPER_SAMPLES.setflags(write=False)
+# the unit vector of each sample's angle, (144, 2)
+_PAPER_UNIT = np.tile(np.column_stack([np.cos(_PAPER_T), np.sin(_PAPER_T)]), (3, 1))
+_PAPER_UNIT.setflags(write=False)
 
 
 def looks_like_paper(bgr: NDArray[np.float32], median_v: float) -> bool:
@@ -269,6 +273,37 @@ def ring_paper_shares(
         pale_count = np.count_nonzero(pale[k * n : (k + 1) * n] & seen)
         shares.append(float(pale_count) / count if count >= 10 else None)
     return shares
+
+
+_BLOB_RING_PX = 1.0  # a blob's image ring lies this much further out, clear of its blurred rim
+
+
+def blob_paper_shares(blobs: Sequence[Blob], frame: Image, median_v: float) -> list[float | None]:
+    """For each blob, how much of the image ring round its moment ellipse looks like paper
+    (pale and at least as bright as the frame's median, as `ring_paper_shares` judges it):
+    1.15-1.4 of its semi-axes out, plus `_BLOB_RING_PX`, the image of the floor ring that
+    `ring_paper_shares` samples round a circle, so that a blob is judged before it is
+    measured on the floor. None where fewer than 10 of its samples are in view."""
+    if not blobs:
+        return []
+    h, w = frame.shape[:2]
+    per_blob = np.array(
+        [(b.axes_px[0] / 2, b.axes_px[1] / 2, b.angle_rad, *b.centroid_px) for b in blobs]
+    ).reshape(-1, 5, 1)
+    a, b, angle, cu, cv = (per_blob[:, j] for j in range(5))
+    x = (a * _PAPER_SAMPLES[:, 0] + _BLOB_RING_PX * _PAPER_UNIT[:, 0]).reshape(len(blobs), -1)
+    y = (b * _PAPER_SAMPLES[:, 1] + _BLOB_RING_PX * _PAPER_UNIT[:, 1]).reshape(len(blobs), -1)
+    ca, sa = np.cos(angle), np.sin(angle)
+    u = np.round(cu + ca * x - sa * y).astype(np.intp).ravel()
+    v = np.round(cv + sa * x + ca * y).astype(np.intp).ravel()
+    ok = (u >= 0) & (v >= 0) & (u <= w - 1) & (v <= h - 1)
+    pixels = np.ascontiguousarray(frame).reshape(-1, 3)[(v * w + u) * ok]  # one flat gather
+    hsv = cv2.cvtColor(pixels[:, None, :], cv2.COLOR_BGR2HSV)
+    pale = (hsv[:, 0, 1] <= _PAPER_S_MAX) & (hsv[:, 0, 2] >= median_v) & ok
+    n = len(_PAPER_SAMPLES)
+    seen = ok.reshape(-1, n).sum(axis=1).tolist()
+    counts = pale.reshape(-1, n).sum(axis=1).tolist()
+    return [c / k if k >= 10 else None for c, k in zip(counts, seen, strict=True)]
 
 
 def paper_share(g: Grouping, frame: Image, median_v: float, camera: CameraModel) -> float:
