@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import cv2
 import numpy as np
+import pytest
 
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
@@ -66,3 +67,47 @@ def test_paper_is_judged_round_a_circle_at_least_its_printed_size():
     assert printed is not None
     assert raw < 0.3
     assert printed > 0.9
+
+
+def _wood_frame() -> np.ndarray:
+    """A rendered frame (the seed-11 accuracy set's 535th, bright light): a red path 1.93 m
+    away whose small circle lies at its sheet's far edge on a reddish wood floor, and another
+    path at 0.4 m."""
+    from floorpilot.sim.render import Renderer, RenderOptions
+    from floorpilot.sim.site import Pose
+    from floorpilot.sim.world import generate_site
+
+    seed = 11500
+    cfg = load_config(
+        overrides={"simulator.floor": "harsh", "simulator.routes": 1, "simulator.seed": seed}
+    )
+    site = generate_site(cfg, np.random.default_rng(seed))
+    pose = Pose(10.864721144808145, 9.629159769390492, 3.0389374975698367)
+    renderer = Renderer(site, CAMERA, options=RenderOptions.ip_camera())
+    frame = renderer.render(pose, 0.0, 1201.5, np.random.default_rng([11, 1, 1, 40, 0]))
+    return np.asarray(frame.image)
+
+
+def test_a_circle_joined_to_a_floor_of_its_colour_by_a_thin_bridge_is_opened_off_it(
+    monkeypatch,
+):
+    import floorpilot.vision.per_colour as per_colour
+    from floorpilot.vision import detect
+    from floorpilot.vision.result import BlobRejection
+
+    frame = _wood_frame()
+    far = [p for p in detect(frame, CFG).patterns if p.d_l_m > 1.5]
+    assert [(p.kind, p.colour) for p in far] == [(PatternKind.PATH, "red")]
+    assert far[0].d_l_m == pytest.approx(1.93, abs=0.05)
+    small = far[0].circles[0]
+    assert small.size is CircleSize.SMALL
+    monkeypatch.setattr(per_colour, "reopen", lambda cand, size: None)
+    unopened = detect(frame, CFG)
+    assert [p for p in unopened.patterns if p.d_l_m > 1.5] == []
+    # without the opening the small circle's blob, joined to the wood, is no ellipse
+    assert any(
+        r.reason is BlobRejection.NOT_ELLIPSE
+        and r.blob.bbox_px[0] <= small.centroid_px[0] <= r.blob.bbox_px[2]
+        and r.blob.bbox_px[1] <= small.centroid_px[1] <= r.blob.bbox_px[3]
+        for r in unopened.rejected_blobs
+    )

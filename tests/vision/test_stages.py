@@ -22,6 +22,7 @@ from floorpilot.vision.blobs import (
     find_colour_blobs,
     measure_component,
     reclose,
+    reopen,
 )
 from floorpilot.vision.circles import deviation_allowed_px, lateral_radius_m, ring_from_fit
 from floorpilot.vision.ellipses import (
@@ -311,6 +312,24 @@ def test_reclose_mends_a_grainy_ellipse():
     assert abs(minor - 36) < 3
     thin = find_blobs(drawn_ellipse(100, 80, 20, 3, 0), "green", t_min_area_px=10)[0][0]
     assert reclose(thin, (200, 160)) is None  # too thin to close without changing it
+
+
+def test_reopen_parts_a_thin_bridge_and_its_floor_off_an_ellipse():
+    mask = drawn_ellipse(100, 80, 40, 12, 0)
+    mask[79:81, 135:170] = 255  # a 2-px bridge from its rim to a piece of the floor's colour
+    mask[74:84, 166:186] = 255
+    cand = find_blobs(mask, "red", t_min_area_px=10)[0][0]
+    assert ellipse_deviation_px(cand) > deviation_allowed_px(cand.blob.axes_px[1])
+    opened = reopen(cand, (200, 160))
+    assert opened is not None
+    assert ellipse_deviation_px(opened) < deviation_allowed_px(opened.blob.axes_px[1])
+    assert opened.blob.centroid_px == pytest.approx((100, 80), abs=0.5)
+    assert opened.blob.axes_px[0] == pytest.approx(80, abs=3)
+    # an opening that only smooths an outline, or a blob too thin to open, is left alone
+    plain = find_blobs(drawn_ellipse(100, 80, 40, 12, 0), "red", t_min_area_px=10)[0][0]
+    assert reopen(plain, (200, 160)) is None
+    thin = find_blobs(drawn_ellipse(100, 80, 20, 2, 0), "red", t_min_area_px=10)[0][0]
+    assert reopen(thin, (200, 160)) is None
 
 
 def test_a_grainy_inks_dark_pixels_join_its_colour():

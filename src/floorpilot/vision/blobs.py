@@ -31,6 +31,7 @@ __all__ = [
     "measure_component",
     "moment_ellipse",
     "reclose",
+    "reopen",
     "touches_border",
 ]
 
@@ -389,7 +390,42 @@ def reclose(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidat
     element = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
     closed = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, element)
     closed = cv2.morphologyEx(closed, cv2.MORPH_OPEN, element)[radius:-radius, radius:-radius]
-    n, labels, stats, _ = components(np.ascontiguousarray(closed))
+    return _largest_part(closed, cand, image_size_px)
+
+
+_REOPEN_MINOR_PX = 6.0  # `reopen`: blobs at least this thick ...
+_REOPEN_KEEP = (0.7, 0.95)  # ... keeping this share of their pixels
+
+
+def reopen(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidate | None:
+    """The blob less what an opening with an elliptical element a tenth of its minor axis
+    wide (at least 3 px) parts from it, its largest part re-measured: a circle at its
+    sheet's edge that the floor's own colour joins through a bridge a pixel or two wide (a
+    reddish wood, S 130-170 beside the ink's 210, which no rim cut parts). None for a blob
+    under `_REOPEN_MINOR_PX` thick, and unless the part keeps `_REOPEN_KEEP` of its pixels:
+    an opening that takes less only smooths the outline, which the shape test judges as it
+    is (a near blob that failed it by a little then passed and made a misplaced path), and
+    one that takes more leaves no circle with a protrusion."""
+    if cand.blob.axes_px[1] < _REOPEN_MINOR_PX:
+        return None
+    radius = max(1, int(cand.blob.axes_px[1] / 10))
+    k = 2 * radius + 1
+    padded = cv2.copyMakeBorder(cand.mask, radius, radius, radius, radius, cv2.BORDER_CONSTANT)
+    element = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    opened = cv2.morphologyEx(padded, cv2.MORPH_OPEN, element)[radius:-radius, radius:-radius]
+    part = _largest_part(opened, cand, image_size_px)
+    lo, hi = _REOPEN_KEEP
+    if part is None or not lo <= part.blob.area_px / cand.blob.area_px <= hi:
+        return None
+    return part
+
+
+def _largest_part(
+    mask: Image, cand: BlobCandidate, image_size_px: tuple[int, int]
+) -> BlobCandidate | None:
+    """The largest component of `mask` (over `cand`'s bounding box) measured as a blob of
+    `cand`'s colour; None when it is empty."""
+    n, labels, stats, _ = components(np.ascontiguousarray(mask))
     if n < 2:
         return None
     i = 1 + int(np.argmax(stats[1:n, 4]))
