@@ -279,11 +279,12 @@ def adaptive_thresholds(
 
 def label_image(hsv: Image, thresholds: Thresholds) -> Image:
     """Step 2 (ii)–(v): uint8 label image, bit k set where colour k passes, 0 elsewhere.
-    (One three-channel table lookup, then the AND of its channels read in place: splitting
-    the channels first costs a copy of every pixel.)"""
-    looked = cv2.LUT(hsv, thresholds.lut)
-    both = cv2.bitwise_and(looked[..., 0], looked[..., 1])
-    return cv2.bitwise_and(both, looked[..., 2], dst=both)
+    (One three-channel table lookup, split into its planes in one pass, then the AND of
+    the planes in place: a strided channel view handed to OpenCV is copied for each AND,
+    a fifth slower in all at 640 × 480.)"""
+    h_bits, s_bits, v_bits = cv2.split(cv2.LUT(hsv, thresholds.lut))
+    cv2.bitwise_and(h_bits, s_bits, dst=h_bits)
+    return cv2.bitwise_and(h_bits, v_bits, dst=h_bits)
 
 
 HsvRange = tuple[tuple[int, int, int], tuple[int, int, int]]  # inclusive (lo, hi) per channel
