@@ -393,26 +393,25 @@ def reclose(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidat
     return _largest_part(closed, cand, image_size_px)
 
 
+_CROSS = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
 _REOPEN_MINOR_PX = 6.0  # `reopen`: blobs at least this thick ...
 _REOPEN_KEEP = (0.7, 0.95)  # ... keeping this share of their pixels
 
 
 def reopen(cand: BlobCandidate, image_size_px: tuple[int, int]) -> BlobCandidate | None:
-    """The blob less what an opening with an elliptical element a tenth of its minor axis
-    wide (at least 3 px) parts from it, its largest part re-measured: a circle at its
-    sheet's edge that the floor's own colour joins through a bridge a pixel or two wide (a
-    reddish wood, S 130-170 beside the ink's 210, which no rim cut parts). None for a blob
+    """The blob less what an opening with a 3 × 3 element parts from it, its largest part
+    re-measured: a circle at its sheet's edge that the floor's own colour joins through a
+    bridge a pixel or two wide (a reddish wood, S 130-170 beside the ink's 210, which no rim
+    cut parts). An element a tenth of the blob's minor axis wide found the same patterns
+    on three seeded accuracy sets, and cost 0.45 ms a call on a near blob. None for a blob
     under `_REOPEN_MINOR_PX` thick, and unless the part keeps `_REOPEN_KEEP` of its pixels:
     an opening that takes less only smooths the outline, which the shape test judges as it
     is (a near blob that failed it by a little then passed and made a misplaced path), and
     one that takes more leaves no circle with a protrusion."""
     if cand.blob.axes_px[1] < _REOPEN_MINOR_PX:
         return None
-    radius = max(1, int(cand.blob.axes_px[1] / 10))
-    k = 2 * radius + 1
-    padded = cv2.copyMakeBorder(cand.mask, radius, radius, radius, radius, cv2.BORDER_CONSTANT)
-    element = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
-    opened = cv2.morphologyEx(padded, cv2.MORPH_OPEN, element)[radius:-radius, radius:-radius]
+    padded = cv2.copyMakeBorder(cand.mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT)
+    opened = cv2.morphologyEx(padded, cv2.MORPH_OPEN, _CROSS)[1:-1, 1:-1]
     part = _largest_part(opened, cand, image_size_px)
     lo, hi = _REOPEN_KEEP
     if part is None or not lo <= part.blob.area_px / cand.blob.area_px <= hi:
