@@ -354,3 +354,18 @@ def test_a_large_circle_cut_by_the_edge_must_fill_its_place_in_view():
     assert kept == [filled]
     assert [d.reason for d in dropped] == [GroupRejection.CUT_UNFILLED]
     assert _cut_filled([sliver], [sliver], CAMERA, r_large, frame) == ([sliver], [])  # known
+
+
+def test_blob_paper_shares_read_a_view_as_its_copy():
+    """A frame handed in as a view into a larger image (not contiguous) reads the same."""
+    beige = (120, 170, 200)
+    on_paper = _path_scene(beige, paper=True)
+    wide = np.zeros((480, 700, 3), np.uint8)
+    wide[:, 30:670] = on_paper
+    view = wide[:, 30:670]
+    assert not view.flags.c_contiguous
+    large = CAMERA.ground_to_pixel([[1.35, 0.0]]).uv_px[0]
+    blob = Blob(
+        "red", 900.0, (float(large[0]), float(large[1])), (0, 0, 1, 1), (90.0, 30.0), 0.0, False
+    )
+    assert blob_paper_shares([blob], view, 120.0) == blob_paper_shares([blob], on_paper, 120.0)

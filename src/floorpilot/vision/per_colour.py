@@ -1,8 +1,10 @@
 """floorpilot mode, one colour's blobs to its patterns: rings, groupings, then the checks.
 
-The blobs found twice are dropped, each is shape-tested and measured on the floor
+The blobs found twice are dropped, and so are those with no paper round them
+(`verify.blob_paper_shares`); each is shape-tested and measured on the floor
 (`circles.rings_of`), a non-elliptical blob that may be circles in line is split
-(`split`) and its parts tested again; the rings are grouped on the floor
+(`split`) and its parts tested again, and one a thin bridge joins to the floor's own colour
+is opened off it (`blobs.reopen`); the rings are grouped on the floor
 (`group.group_metric`); a lone far large ring may find the small circle segmentation
 missed (`partner`), a path pair whose line continues in view is checked for the third
 circle of a home or destination (`verify.complete_triples`), and every grouping must show

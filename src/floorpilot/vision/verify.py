@@ -297,8 +297,11 @@ def blob_paper_shares(blobs: Sequence[Blob], frame: Image, median_v: float) -> l
     u = np.round(cu + ca * x - sa * y).astype(np.intp).ravel()
     v = np.round(cv + sa * x + ca * y).astype(np.intp).ravel()
     ok = (u >= 0) & (v >= 0) & (u <= w - 1) & (v <= h - 1)
-    pixels = np.ascontiguousarray(frame).reshape(-1, 3)[(v * w + u) * ok]  # one flat gather
-    hsv = cv2.cvtColor(pixels[:, None, :], cv2.COLOR_BGR2HSV)
+    if frame.flags.c_contiguous:  # one flat gather
+        pixels = frame.reshape(-1, 3)[(v * w + u) * ok]
+    else:  # a view into a larger image: not copied whole for a few samples
+        pixels = frame[v * ok, u * ok]
+    hsv = cv2.cvtColor(np.ascontiguousarray(pixels[:, None, :]), cv2.COLOR_BGR2HSV)
     pale = (hsv[:, 0, 1] <= _PAPER_S_MAX) & (hsv[:, 0, 2] >= median_v) & ok
     n = len(_PAPER_SAMPLES)
     seen = ok.reshape(-1, n).sum(axis=1).tolist()
