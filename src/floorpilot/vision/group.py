@@ -372,19 +372,59 @@ def group_paper(
             )
             continue
         pairs.append((s, lg))
-    cands: list[tuple[int, float, Grouping]] = []
-    for p, q in itertools.combinations(pairs, 2):  # Step 3 (iv): two pairs share a circle
-        if p[0] is q[0]:  # shared small: large–small–large
-            ends = sorted((p[1], q[1]), key=lambda r: -r.blob.centroid_px[1])
-            rings3 = (ends[0], p[0], ends[1])
-            cands.append((3, 1.0, Grouping(PatternKind.DESTINATION, colour, rings3, None, 1.0)))
-        elif p[1] is q[1]:  # shared large: small–large–small
-            ends = sorted((p[0], q[0]), key=lambda r: -r.blob.centroid_px[1])
-            rings3 = (ends[0], p[1], ends[1])
-            cands.append((3, 1.0, Grouping(PatternKind.HOME, colour, rings3, None, 1.0)))
+    return _select_paper(pairs, colour, rejected)
+
+
+_MAX_CONFLICTS = 64  # paper mode: groupings passed over for a shared circle, reported per colour
+
+
+def _select_paper(
+    pairs: list[tuple[Ring, Ring]], colour: str, rejected: list[RejectedGroup]
+) -> tuple[list[Grouping], list[RejectedGroup]]:
+    """Step 3 (iv)–(v) and the choice: two pairs that share their small circle make a
+    destination (large–small–large), two that share their large one a home, in the order of
+    the pairs; then each pair is a path (the image-row forward test). As `_select` ranks
+    them (every paper grouping scores 1, a triple counts `_TRIPLE_BONUS`), each is taken
+    unless it shares a circle with one taken before. Only the pairs that share a circle are
+    combined, and a pair's other triples are passed over once one of its circles is taken:
+    a dark frame's floor noise made 274 black rings at 1920 × 1080 and 771,000 triples,
+    every one of them built, ranked and reported as a conflict (5-39 s a frame). The
+    first `_MAX_CONFLICTS` conflicts are reported."""
+    by_small: dict[int, list[int]] = {}
+    by_large: dict[int, list[int]] = {}
+    for k, (s, lg) in enumerate(pairs):
+        by_small.setdefault(id(s), []).append(k)
+        by_large.setdefault(id(lg), []).append(k)
+    used: set[int] = set()
+    chosen: list[Grouping] = []
+    reported = 0
+
+    def take(g: Grouping) -> None:
+        nonlocal reported
+        ids = {id(r) for r in g.rings}
+        if ids.isdisjoint(used):
+            used.update(ids)
+            chosen.append(g)
+        elif reported < _MAX_CONFLICTS:
+            centroids = tuple(r.blob.centroid_px for r in g.rings)
+            rejected.append(RejectedGroup(colour, centroids, GroupRejection.CONFLICT))
+            reported += 1
+
+    for i, p in enumerate(pairs):
+        later = sorted(j for j in by_small[id(p[0])] + by_large[id(p[1])] if j > i)
+        for j in later:
+            if reported >= _MAX_CONFLICTS and not used.isdisjoint((id(p[0]), id(p[1]))):
+                break  # every later triple of this pair is a conflict, no longer reported
+            q = pairs[j]
+            if p[0] is q[0]:  # shared small: large–small–large
+                ends = sorted((p[1], q[1]), key=lambda r: -r.blob.centroid_px[1])
+                take(Grouping(PatternKind.DESTINATION, colour, (ends[0], p[0], ends[1]), None, 1.0))
+            else:  # shared large: small–large–small
+                ends = sorted((p[0], q[0]), key=lambda r: -r.blob.centroid_px[1])
+                take(Grouping(PatternKind.HOME, colour, (ends[0], p[1], ends[1]), None, 1.0))
     for s, lg in pairs:  # Step 3 (v): the image-row forward test
         direction = (
-            Travel.OUTBOUND if lg.blob.centroid_px[1] < s.blob.centroid_px[1] else (Travel.INBOUND)
+            Travel.OUTBOUND if lg.blob.centroid_px[1] < s.blob.centroid_px[1] else Travel.INBOUND
         )
-        cands.append((2, 1.0, Grouping(PatternKind.PATH, colour, (s, lg), direction, 1.0)))
-    return _select(cands, rejected)
+        take(Grouping(PatternKind.PATH, colour, (s, lg), direction, 1.0))
+    return chosen, rejected
