@@ -255,6 +255,14 @@ class DetectorConfig(_Model):
         description="floorpilot mode: where a blob's rim is cut, from floor (0) to ink (1) "
         "strength; 0 keeps the frame's threshold",
     )
+    work_height_px: int = Field(
+        480,
+        ge=0,
+        le=4320,
+        description="floorpilot mode: a frame taller than this is reduced to this height "
+        "(its aspect kept) before it is searched, and the results are given in its own pixels; "
+        "the detector's pixel sizes are tuned at 480 rows. 0 searches every frame as it is",
+    )
 
 
 class NavigatorConfig(_Model):

@@ -65,16 +65,17 @@ def coarse_thresholds(thr: Thresholds, config: Config) -> Thresholds:
 
 
 def coarse_boxes(
-    frame: Image, config: Config, camera: CameraModel
+    frame: Image, config: Config, camera: CameraModel, *, min_grain_v: float = 0.0
 ) -> tuple[dict[str, list[Box]], Thresholds]:
     """Half-resolution search for regions worth a full-resolution look, per colour. A region
     is kept when its width could be a pattern circle's at its place in the image; one too
     wide is kept whole where its cut at its own rim level (`RimCut`, as at full resolution;
     not in a grainy frame) leaves a part that could be: the full-resolution search cuts it
-    again, and a box round the part alone cut short a circle still joined to a rug there."""
+    again, and a box round the part alone cut short a circle still joined to a rug there.
+    The frame's grain (`image_noise`, measured here) is taken as at least `min_grain_v`."""
     small = cv2.resize(frame, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
     hsv = to_hsv(small)
-    grain = image_noise(hsv[..., 2])
+    grain = max(image_noise(hsv[..., 2]), min_grain_v)
     thr = adaptive_thresholds(
         subsampled(hsv, 2),
         config.patterns.colours,

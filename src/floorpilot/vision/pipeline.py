@@ -8,7 +8,8 @@ them (`sheets`, one HSV pass over the far band); and each colour's blobs become 
 groupings and checked patterns (`per_colour`). With
 `previous`, only the regions around the previous frame's circles are searched first
 (`tracking`); when that does not find every previous pattern, the full frame is searched.
-paper mode runs the published pipeline on the full frame.
+A frame taller than `detector.work_height_px` is searched area-reduced to it and its result
+mapped back (`scale`). paper mode runs the published pipeline on the full frame as given.
 """
 
 from __future__ import annotations
@@ -44,11 +45,13 @@ from floorpilot.vision.result import (
     RejectedBlob,
     RejectedGroup,
 )
+from floorpilot.vision.scale import working_scale
 from floorpilot.vision.segment import (
     Thresholds,
     adaptive_thresholds,
     close_mask,
     colour_mask,
+    frame_grain,
     label_image,
     paper_thresholds,
     subsampled,
@@ -121,6 +124,24 @@ def _search(
 ) -> FrameResult:
     if config.detector.mode == "paper":
         return _detect_paper(frame, config, _camera(config.camera, "paper", size))
+    scale = working_scale(size, config.detector.work_height_px)
+    if scale is None:
+        return _search_floorpilot(frame, config, previous, size)
+    if previous is not None and (previous.width_px, previous.height_px) == size:
+        previous = scale.to_work(previous)
+    # the reduced frame averages the sensor's grain away: the gain is read at full size
+    grain = frame_grain(frame)
+    work = scale.reduce(frame)
+    return scale.to_full(_search_floorpilot(work, config, previous, scale.work_px, grain))
+
+
+def _search_floorpilot(
+    frame: Image,
+    config: Config,
+    previous: FrameResult | None,
+    size: tuple[int, int],
+    min_grain_v: float = 0.0,
+) -> FrameResult:
     camera = _camera(config.camera, config.camera.model, size)
     tracked = None
     if (
@@ -130,7 +151,9 @@ def _search(
         and previous.since_full + 1 < config.detector.full_search_every
     ):  # a whole-frame search now and then finds patterns that came into view
         tracked = detect_tracked(frame, config, camera, previous, _detect_floorpilot)
-    return tracked if tracked is not None else _detect_floorpilot(frame, config, camera, None)
+    if tracked is not None:
+        return tracked
+    return _detect_floorpilot(frame, config, camera, None, min_grain_v=min_grain_v)
 
 
 @functools.lru_cache(maxsize=32)
@@ -161,14 +184,17 @@ def _detect_floorpilot(
     boxes: dict[str, list[Box]] | None,
     thr: Thresholds | None = None,
     known_paths: KnownPaths = (),
+    *,
+    min_grain_v: float = 0.0,
 ) -> FrameResult:
     """`known_paths`: (colour, floor position) of path patterns the previous frame found; a
     pair at one of them is not checked again for a third circle (the whole-frame search,
-    every `detector.full_search_every` frames, checks it again)."""
+    every `detector.full_search_every` frames, checks it again). `min_grain_v`: the frame's
+    grain is taken as at least this (that of the full-size frame this one was reduced from)."""
     h, w = frame.shape[:2]
     whole_frame = boxes is None
     if boxes is None:
-        boxes, thr = coarse_boxes(frame, config, camera)
+        boxes, thr = coarse_boxes(frame, config, camera, min_grain_v=min_grain_v)
     elif thr is None:
         sample = subsampled(frame, 4)
         thr = adaptive_thresholds(

@@ -34,6 +34,7 @@ __all__ = [
     "colour_in_ranges",
     "colour_mask",
     "colour_ranges",
+    "frame_grain",
     "histogram_quantile",
     "image_noise",
     "is_noisy",
@@ -100,7 +101,28 @@ def image_noise(v: Image) -> float:
     """The grain of a brightness channel: the median absolute horizontal second difference
     over every 4th row (about 1 for a well-lit webcam frame at half resolution, 4–7 for one in
     the dark at full gain; floor texture adds less than gain does)."""
-    rows = np.ascontiguousarray(v[::4])
+    return _grain(np.ascontiguousarray(v[::4]))
+
+
+def frame_grain(bgr: Image) -> float:
+    """`image_noise` of a BGR frame's half-resolution (2 × 2 mean) brightness, computed from
+    the pairs of rows that its every 4th row averages only: the same figure for a frame of
+    even size, at a sixteenth of the cost. (A frame searched reduced to the working height is
+    smoother than the sensor: its gain is read here, at the frame's own resolution.)"""
+    h, w = bgr.shape[:2]
+    if h < 2 or w < 2:
+        return 0.0
+    top = np.arange(0, h - 1, 8)
+    rows = bgr[np.stack([top, top + 1], axis=1).ravel(), : w - w % 2]
+    half = cv2.resize(rows, (rows.shape[1] // 2, len(top)), interpolation=cv2.INTER_AREA)
+    if half.ndim == 3:  # V = max(B, G, R); numpy's max over the channel axis is 20× slower
+        b, g, r = cv2.split(half)[:3]
+        half = cv2.max(cv2.max(b, g), r)
+    v = half
+    return _grain(np.ascontiguousarray(v))
+
+
+def _grain(rows: Image) -> float:
     second = cv2.convertScaleAbs(cv2.filter2D(rows, cv2.CV_16S, _SECOND_DIFF))
     return histogram_quantile(cv2.calcHist([second], [0], None, [256], [0, 256]), 0.5)
 
