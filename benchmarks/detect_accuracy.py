@@ -1,16 +1,20 @@
 """Detection accuracy: recall, precision and measurement errors per light class and floor.
 
-    python benchmarks/detect_accuracy.py [--frames N] [--write-docs] [--dump DIR]
+    python benchmarks/detect_accuracy.py [--frames N] [--size WxH] [--write-docs] [--dump DIR]
 
 Cells: the five light classes × clean and harsh floors, N seeded frames each (default 100;
 `benchmarks/_frames.py`: the robot 0.5–2.5 m behind a random pattern, ±15° heading noise,
-pan 0 or ±20°), each frame run through floorpilot mode (default) and paper mode.
+pan 0 or ±20°), each frame run through floorpilot mode (default) and paper mode. `--size`
+renders the same scenes with a camera of that resolution (the same horizontal field of view,
+square pixels: a 16:9 camera sees a band of the 640×480 view); floorpilot mode searches
+frames taller than `detector.work_height_px` reduced to it.
 
 Ground truth (from the renderer, in the robot frame):
 
 * a truth pattern is *expected* when it is fully in view and its small circle(s) cover at
   least ``detector.t_min_area_px`` pixels (the rim projected with the camera model, shoelace
-  area, as `floorpilot.geometry.coverage.circle_image`);
+  area, as `floorpilot.geometry.coverage.circle_image`) at the resolution floorpilot mode
+  searches (`expected_min_area_px`);
 * a detection is *correct* when its kind and colour match an expected pattern whose
   reference circle lies within max(0.1 m, 5 % of its range) of the detected `position_m`;
   detections and expected patterns are paired one to one, nearest first;
@@ -48,6 +52,7 @@ from typing import Any
 import cv2
 import numpy as np
 from _frames import (
+    DOC_SECTIONS,
     FrameSpec,
     camera_for,
     command_line,
@@ -145,14 +150,25 @@ class FrameOutcome:
     false: list[tuple[Any, str]]
 
 
-def classify_truth(frame: Any, t_min_area_px: int) -> tuple[list[PatternTruth], list[PatternTruth]]:
+def expected_min_area_px(size_px: tuple[int, int]) -> float:
+    """The small-circle area, px of frames of `size_px`, that makes a pattern expected: the
+    minimum blob size T at the resolution floorpilot mode searches such frames at."""
+    det = detector_config(size_px=size_px).detector
+    h = size_px[1]
+    work_h = h if det.work_height_px <= 0 else min(h, det.work_height_px)
+    return det.t_min_area_px * (h / work_h) ** 2
+
+
+def classify_truth(
+    frame: Any, min_area_px: float, size_px: tuple[int, int] = (640, 480)
+) -> tuple[list[PatternTruth], list[PatternTruth]]:
     """(expected, seen but not expected) truth patterns of a frame."""
-    camera = camera_for(pan_deg_of(frame))
+    camera = camera_for(pan_deg_of(frame), size_px)
     expected, other = [], []
     for p in frame.truth.patterns:
         if p.visibility is Visibility.OUT:
             continue
-        if p.visibility is Visibility.FULL and small_area_px(p, camera) >= t_min_area_px:
+        if p.visibility is Visibility.FULL and small_area_px(p, camera) >= min_area_px:
             expected.append(p)
         else:
             other.append(p)
@@ -452,7 +468,7 @@ def draw_failure(
     result: Any,
 ) -> np.ndarray:
     out = image.copy()
-    camera = camera_for(pan_deg_of(frame))
+    camera = camera_for(pan_deg_of(frame), (image.shape[1], image.shape[0]))
     t = np.linspace(0.0, math.tau, 48, endpoint=False)
     missed = [p for p, _ in outcome.missed]
     for p in expected + other:
@@ -534,15 +550,30 @@ def markdown(
     floor_kinds: str,
     version: str,
     frames_note: str,
+    size_px: tuple[int, int] = (640, 480),
 ) -> str:
+    w, h = size_px
+    default = size_px == (640, 480)
     lines = [
-        "## Accuracy",
+        "## Accuracy" if default else f"## Accuracy at {w}×{h}",
         "",
         "```sh",
         command_line("detect_accuracy.py", argv),
         "```",
         "",
-        f"{per_cell} seeded 640×480 frames per cell (light class × floor; harsh floors: "
+    ]
+    if not default:
+        lines += [
+            f"The scenes of the 640×480 table, rendered by a {w}×{h} camera with the same "
+            "horizontal field of view and square pixels (a 16:9 camera sees a band of the "
+            "640×480 view, at more pixels per degree). floorpilot mode searches frames taller "
+            "than `detector.work_height_px` reduced to it and reads the camera's grain at full "
+            "size; *expected* takes `detector.t_min_area_px` at that resolution; paper mode "
+            "searches the frames as they are.",
+            "",
+        ]
+    lines += [
+        f"{per_cell} seeded {w}×{h} frames per cell (light class × floor; harsh floors: "
         f"{floor_kinds}), the robot 0.5–2.5 m behind a random pattern, ±15° heading noise, "
         "pan 0 or ±20°. *Expected*: a truth pattern fully in view whose small circle covers "
         "≥ `detector.t_min_area_px` px. *Correct*: kind and colour right and within "
@@ -593,27 +624,39 @@ def main() -> None:
     parser.add_argument("--write-docs", action="store_true", help="refresh the docs section")
     parser.add_argument("--dump", type=Path, default=None, help="folder for failure PNGs")
     parser.add_argument("--dump-max", type=int, default=4, help="failure PNGs per cell")
+    parser.add_argument("--size", default="640x480", help="camera resolution WxH")
     args = parser.parse_args()
+    try:
+        width, height = (int(v) for v in args.size.lower().split("x"))
+    except ValueError:
+        parser.error(f"--size: {args.size!r} is not WxH, e.g. 1920x1080")
+    if width <= 0 or height <= 0:
+        parser.error(f"--size: {args.size!r} must be positive")
+    size_px = (width, height)
+    section = "detect_accuracy" + ("" if size_px == (640, 480) else f"_{width}x{height}")
+    if args.write_docs and section not in DOC_SECTIONS:
+        parser.error(f"--write-docs: the benchmarks page has no section for {args.size}")
     console = Console(width=max(Console().width, 200))
     cv2.setNumThreads(1)
     version = detector_version()  # the sources imported now are the ones measured
     console.print(version)
     t0 = time.perf_counter()
-    spec = FrameSpec(frames_per_cell=args.frames, seed=args.seed)
+    spec = FrameSpec(frames_per_cell=args.frames, seed=args.seed, size_px=size_px)
     lights, floors = list(spec.lights), list(spec.floors)
     cells = {(lc, fl, m): Cell() for lc in lights for fl in floors for m in MODES}
     dumped: Counter[tuple[str, str]] = Counter()
     if args.dump is not None:
         args.dump.mkdir(parents=True, exist_ok=True)
-    t_min = detector_config().detector.t_min_area_px
+    min_area_px = expected_min_area_px(size_px)
     with Progress(console=console) as progress:
         frames = load_frames(spec, progress=progress, quiet=True)
         task = progress.add_task("detecting", total=len(frames))
         for f, image in frames.images():
-            expected, other = classify_truth(f, t_min)
+            expected, other = classify_truth(f, min_area_px, size_px)
+            camera = camera_for(pan_deg_of(f), size_px)
             for mode in MODES:
-                result = floorpilot.detect(image, detector_config(mode, pan_deg_of(f)))
-                outcome = evaluate(result, expected, other, camera_for(pan_deg_of(f)))
+                result = floorpilot.detect(image, detector_config(mode, pan_deg_of(f), size_px))
+                outcome = evaluate(result, expected, other, camera)
                 cells[(f.light, f.floor, mode)].add(outcome.cell)
                 bad = outcome.missed or outcome.false
                 key = (f.light, f.floor)
@@ -627,7 +670,7 @@ def main() -> None:
             progress.advance(task)
     wall = time.perf_counter() - t0
     kinds = sorted({f.floor_kind for f in frames.frames if f.floor == "harsh"})
-    table = Table(title=f"detection accuracy, {args.frames} frames per cell, 640×480")
+    table = Table(title=f"detection accuracy, {args.frames} frames per cell, {width}×{height}")
     for h in HEAD:
         table.add_column(h, justify="left" if h in ("light", "floor", "mode") else "right")
     for mode in MODES:
@@ -648,7 +691,7 @@ def main() -> None:
     console.print(f"run time {wall:.0f} s; {frames.describe()}")
     if args.write_docs:
         write_doc_section(
-            "detect_accuracy",
+            section,
             markdown(
                 cells,
                 lights,
@@ -659,9 +702,10 @@ def main() -> None:
                 ", ".join(kinds),
                 version,
                 frames.describe(),
+                size_px,
             ),
         )
-        console.print("wrote docs/detection-benchmarks.md (accuracy section)")
+        console.print(f"wrote docs/detection-benchmarks.md ({section} section)")
 
 
 if __name__ == "__main__":

@@ -18,8 +18,10 @@ every detector below runs on exactly those frames:
 * `cv2.aruco.ArucoDetector(...).detectMarkers` on the grey frame (the BGR→grey conversion is
   timed with it), and the fraction of frames in which it finds the pasted marker.
 
-Frames are rendered at 640×480; the 1280×720 and 1920×1080 frames are `cv2.resize`
-(INTER_LINEAR) enlargements of them, which `detect` handles by scaling the camera model.
+Frames are rendered at each size: the same scenes seen by a camera of that resolution with
+the same horizontal field of view and square pixels (`_frames.detector_config`; a 16:9
+camera sees a band of the 640×480 view), the marker scaled with the frame's height. floorpilot
+mode searches frames taller than `detector.work_height_px` (480) reduced to it.
 Ratio = ArUco ms / floorpilot ms (> 1: floorpilot is faster).
 """
 
@@ -31,7 +33,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import cv2
@@ -73,12 +75,14 @@ class Timings:
     aruco_found: list[bool] = field(default_factory=list)
 
 
-def _circle_boxes(scene: list[BenchFrame]) -> list[tuple[float, float, float, float]]:
+def _circle_boxes(
+    scene: list[BenchFrame], size: tuple[int, int]
+) -> list[tuple[float, float, float, float]]:
     """Image bounding boxes (u0, v0, u1, v1) of every pattern circle in view in `scene`."""
     boxes = []
     t = np.linspace(0.0, math.tau, 48, endpoint=False)
     for f in (scene[0], scene[-1]):
-        camera = camera_for(pan_deg_of(f))
+        camera = camera_for(pan_deg_of(f), size)
         for p in f.truth.patterns:
             if p.visibility is Visibility.OUT:
                 continue
@@ -93,26 +97,29 @@ def _circle_boxes(scene: list[BenchFrame]) -> list[tuple[float, float, float, fl
     return boxes
 
 
-def marker_for_scene(scene: list[BenchFrame], seed: int) -> tuple[np.ndarray, tuple[int, int], int]:
-    """A white-bordered ArUco marker image, its top-left place in a 640×480 frame, its id.
+def marker_for_scene(
+    scene: list[BenchFrame], seed: int, size: tuple[int, int] = (640, 480)
+) -> tuple[np.ndarray, tuple[int, int], int]:
+    """A white-bordered ArUco marker image, its top-left place in a frame of `size`, its id.
 
-    The place is seeded, at least `MARKER_EDGE_PX` from the frame's edges (OpenCV 5.1's
-    detector misses markers whose quiet zone lies 1–10 px from the edge) and, where
-    possible, clear of every pattern circle in view, so no detector loses a pattern to it."""
+    80–120 px wide in a 640×480 frame, scaled with the frame's height. The place is seeded, at
+    least `MARKER_EDGE_PX` from the frame's edges (OpenCV 5.1's detector misses markers whose
+    quiet zone lies 1–10 px from the edge) and, where possible, clear of every pattern circle
+    in view, so no detector loses a pattern to it."""
     rng = np.random.default_rng([seed, 777, scene[0].scene])
     marker_id = int(rng.integers(50))
-    side = int(rng.integers(80, 121))
+    side = round(int(rng.integers(80, 121)) * size[1] / 480)
     dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50)
     marker = cv2.aruco.generateImageMarker(dictionary, marker_id, side, borderBits=1)
     quiet = max(8, side // 8)
     tile = cv2.copyMakeBorder(marker, quiet, quiet, quiet, quiet, cv2.BORDER_CONSTANT, value=255)
     tile = cv2.cvtColor(tile, cv2.COLOR_GRAY2BGR)
     h, w = tile.shape[:2]
-    boxes = _circle_boxes(scene)
+    boxes = _circle_boxes(scene, size)
     e, gap = MARKER_EDGE_PX, 8
     best, best_overlap = (e, e), math.inf
     for _ in range(200):
-        u, v = int(rng.integers(e, 640 - w - e)), int(rng.integers(e, 480 - h - e))
+        u, v = int(rng.integers(e, size[0] - w - e)), int(rng.integers(e, size[1] - h - e))
         overlap = sum(
             max(0.0, min(u + w + gap, b[2]) - max(u - gap, b[0]))
             * max(0.0, min(v + h + gap, b[3]) - max(v - gap, b[1]))
@@ -149,20 +156,16 @@ def bench_size(frames: Any, size: tuple[int, int], seed: int, progress: Progress
     for scene in scenes[:2]:
         f = scene[0]
         img = frames.image(f.index)
-        if size != (640, 480):
-            img = cv2.resize(img, size, interpolation=cv2.INTER_LINEAR)
         for mode in ("floorpilot", "paper"):
-            floorpilot.detect(img, detector_config(mode, pan_deg_of(f)))
+            floorpilot.detect(img, detector_config(mode, pan_deg_of(f), size))
         aruco.detectMarkers(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY))
     for scene in scenes:
-        tile, at, marker_id = marker_for_scene(scene, seed)
+        tile, at, marker_id = marker_for_scene(scene, seed, size)
         previous = None
         for f in scene:
             img = paste(frames.image(f.index), tile, at)
-            if size != (640, 480):
-                img = cv2.resize(img, size, interpolation=cv2.INTER_LINEAR)
-            cfg = detector_config("floorpilot", pan_deg_of(f))
-            pcfg = detector_config("paper", pan_deg_of(f))
+            cfg = detector_config("floorpilot", pan_deg_of(f), size)
+            pcfg = detector_config("paper", pan_deg_of(f), size)
 
             def run_aruco(img: np.ndarray = img) -> Any:
                 return aruco.detectMarkers(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY))
@@ -283,8 +286,10 @@ def markdown(
         f"{n} frames ({per_cell} per condition: clean/harsh floor × five light classes, scenes "
         f"of {SEQ_LEN} consecutive frames 2–5 cm / ≤ 1° apart), one thread "
         "(`cv2.setNumThreads(1)`), every detector on the same frames with one 80–120 px "
-        "DICT_4X4_50 ArUco marker pasted in. 640×480 frames are rendered; 1280×720 and "
-        "1920×1080 are `cv2.resize` enlargements of them (detect scales the camera model). "
+        "DICT_4X4_50 ArUco marker (at 640×480; scaled with the frame's height) pasted in. "
+        "Each size is rendered: the same scenes by a camera of that resolution with the same "
+        "horizontal field of view and square pixels; floorpilot mode searches frames taller "
+        "than `detector.work_height_px` (480) reduced to it. "
         "Tracking: `previous=` the scene's previous result, timed on every frame but the "
         "scene's first; its median includes frames that fell back to a full search. "
         "ArUco/ours = ArUco median ms ÷ ours (> 1: floorpilot faster); found/frame = mean "
@@ -325,9 +330,12 @@ def main() -> None:
     per_cell = max(1, round(args.frames / len(spec.cells)))
     spec = FrameSpec(frames_per_cell=per_cell, seq_len=SEQ_LEN, seed=args.seed)
     results: dict[tuple[int, int], Timings] = {}
+    made: list[str] = []
     with Progress(console=console, transient=True) as progress:
-        frames = load_frames(spec, progress=progress, quiet=True)
         for size in sizes:
+            sized = replace(spec, size_px=(size[0], size[1]))
+            frames = load_frames(sized, progress=progress, quiet=True)
+            made.append(f"{size[0]}×{size[1]}: {frames.describe()}")
             results[(size[0], size[1])] = bench_size(
                 frames, (size[0], size[1]), args.seed, progress
             )
@@ -343,18 +351,16 @@ def main() -> None:
         table.add_section()
     console.print(table)
     console.print(
-        "1280×720 and 1920×1080 frames are cv2.resize enlargements of rendered 640×480 frames."
+        "every size rendered: the same scenes, the same horizontal field of view, square pixels"
     )
     for name, value, ok in goals(results):
         mark = "[green]met" if ok else "[red]missed"
         console.print(f"goal {name}: {value} — {mark}")
-    console.print(f"run time {wall:.0f} s; {frames.describe()}")
+    console.print(f"run time {wall:.0f} s; {'; '.join(made)}")
     if args.write_docs:
         write_doc_section(
             "detect_speed",
-            markdown(
-                results, len(frames), per_cell, sys.argv[1:], wall, version, frames.describe()
-            ),
+            markdown(results, len(frames), per_cell, sys.argv[1:], wall, version, "; ".join(made)),
         )
         console.print("wrote docs/detection-benchmarks.md (speed section)")
 
