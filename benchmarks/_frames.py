@@ -79,7 +79,9 @@ CACHE_ROOT = Path(tempfile.gettempdir()) / "floorpilot-bench-frames"
 
 @dataclass(frozen=True)
 class FrameSpec:
-    """What frames to make; equal specs give bit-identical frames."""
+    """What frames to make; equal specs give bit-identical frames on one machine (OpenCV
+    picks its SIMD code by CPU, and its float results differ in the last bits between
+    them: another host's frames differ in some pixels after the JPEG step)."""
 
     frames_per_cell: int
     seq_len: int = 1
