@@ -45,6 +45,7 @@ def test_overlay_boxes_the_patterns_in_the_frames_pixels():
     for p in result.patterns:
         for c in p.circles:
             u0, v0, u1, v1 = c.bbox_px
-            assert changed[v0, u0 : u1 + 1].mean() > 0.9  # the box's top edge is drawn
+            assert changed[v0, u0 : u1 + 1].mean() > 0.9  # the box's top and bottom edges
+            assert changed[v1, u0 : u1 + 1].mean() > 0.9
             cu, cv = (round(x) for x in c.centroid_px)
             assert changed[cv, cu - 3 : cu + 4].all()  # the centre's cross
