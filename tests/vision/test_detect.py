@@ -131,9 +131,15 @@ def test_json_holds_plain_types_even_from_numpy_measures():
     assert json.loads(json.dumps(d)) == d
     for name in ("clean_full", "harsh_bright", "harsh_dim_pan"):
         image, _ = golden(name)
-        frame = detect(image, CFG).to_dict()
+        result = detect(image, CFG)
+        frame = result.to_dict()
         assert _plain(frame)
         assert json.loads(json.dumps(frame)) == frame
+        # the result itself holds Python ints for pixel boxes (those a partner search or a
+        # third-circle check placed too): users hash, compare and serialise them
+        boxes = [v for p in result.patterns for c in p.circles for v in c.bbox_px]
+        assert boxes
+        assert all(type(v) is int for v in boxes)
 
 
 @pytest.mark.parametrize(

@@ -140,7 +140,7 @@ def third_circle(
     ground = camera.pixel_to_ground([centroid])
     if not ground.valid[0]:
         return None
-    bbox = (int(xs.min()) + wu0, int(ys.min()) + wv0, int(xs.max()) + wu0, int(ys.max()) + wv0)
+    bbox = (int(xs.min() + wu0), int(ys.min() + wv0), int(xs.max() + wu0), int(ys.max() + wv0))
     blob = Blob(colour, float(m["m00"]), centroid, bbox, axes, angle, touches_border(bbox, (w, h)))
     gx, gy = (float(v) for v in ground.xy_m[0])
     return Ring(blob, (gx, gy), radius_m, size, filled / area)
