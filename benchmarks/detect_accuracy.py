@@ -566,9 +566,11 @@ def markdown(
         lines += [
             f"The scenes of the 640×480 table, rendered by a {w}×{h} camera with the same "
             "horizontal field of view and square pixels (a 16:9 camera sees a band of the "
-            "640×480 view, at more pixels per degree). floorpilot mode searches frames taller "
-            "than `detector.work_height_px` reduced to it and reads the camera's grain at full "
-            "size; *expected* takes `detector.t_min_area_px` at that resolution; paper mode "
+            "640×480 view, at more pixels per degree: the farthest patterns, at the top of "
+            "that view, are out of it, so fewer are expected). floorpilot mode searches frames "
+            "taller than `detector.work_height_px` reduced to it and reads the camera's grain "
+            "at full size; *expected* takes `detector.t_min_area_px` at that resolution; paper "
+            "mode "
             "searches the frames as they are.",
             "",
         ]
