@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import functools
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -129,10 +129,11 @@ def _search(
         return _search_floorpilot(frame, config, previous, size)
     if previous is not None and (previous.width_px, previous.height_px) == size:
         previous = scale.to_work(previous)
-    # the reduced frame averages the sensor's grain away: the gain is read at full size
-    grain = frame_grain(frame)
     work = scale.reduce(frame)
-    return scale.to_full(_search_floorpilot(work, config, previous, scale.work_px, grain))
+    # the reduced frame averages the sensor's grain away: the gain is read at full size (by
+    # a whole-frame search only: tracking keeps the previous frame's thresholds)
+    found = _search_floorpilot(work, config, previous, scale.work_px, lambda: frame_grain(frame))
+    return scale.to_full(found)
 
 
 def _search_floorpilot(
@@ -140,7 +141,7 @@ def _search_floorpilot(
     config: Config,
     previous: FrameResult | None,
     size: tuple[int, int],
-    min_grain_v: float = 0.0,
+    min_grain_v: Callable[[], float] = lambda: 0.0,
 ) -> FrameResult:
     camera = _camera(config.camera, config.camera.model, size)
     tracked = None
@@ -153,7 +154,7 @@ def _search_floorpilot(
         tracked = detect_tracked(frame, config, camera, previous, _detect_floorpilot)
     if tracked is not None:
         return tracked
-    return _detect_floorpilot(frame, config, camera, None, min_grain_v=min_grain_v)
+    return _detect_floorpilot(frame, config, camera, None, min_grain_v=min_grain_v())
 
 
 @functools.lru_cache(maxsize=32)
