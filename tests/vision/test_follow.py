@@ -238,6 +238,19 @@ def test_colour_ranges_pass_exactly_the_label_images_pixels(s_min, v_gate, band,
         assert np.array_equal(colour_in_ranges(hsv, ranges), want), name
 
 
+def test_colour_ranges_are_worked_out_once_per_thresholds():
+    thr = thresholds_from(CFG.patterns.colours, [0, 60, 60, 60], [60, 30, 30, 30], 1.0)
+    first = colour_ranges(thr, "red")
+    assert colour_ranges(thr, "red") is first  # cached on the thresholds
+    assert first is not None
+    assert len(first) == 2  # red's hue band wraps round 0
+    # other thresholds (a `replace` included) work theirs out afresh
+    other = thresholds_from(CFG.patterns.colours, [0, 120, 60, 60], [60, 30, 30, 30], 1.0)
+    assert colour_ranges(other, "red") != first
+    assert colour_ranges(replace(thr, median_v=90.0), "red") == first
+    assert colour_ranges(replace(thr, median_v=90.0), "red") is not first
+
+
 def _drawn_pair() -> tuple[np.ndarray, object]:
     """A far black path pair seen end-on on paper, its two flat ellipses joined by a grey
     seam (blur across the paper between them), and the pattern a search found there."""

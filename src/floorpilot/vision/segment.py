@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import cv2
@@ -47,6 +47,7 @@ __all__ = [
 
 MAX_COLOURS = 8
 Image = NDArray[Any]
+HsvRange = tuple[tuple[int, int, int], tuple[int, int, int]]  # inclusive (lo, hi) per channel
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,11 @@ class Thresholds:
     noise_v: float = 0.0  # the frame's grain (`image_noise`; 0: not measured)
     dark_bits: int = 0  # the bits of the colours segmented by value
     extra_bits: int = 0  # bits beyond the colours: pixels that may be ink of any colour
+    # `colour_ranges` per colour, filled on first use (tracking asks for them every frame
+    # with the same thresholds); not an init field, so `replace` starts a fresh one
+    _ranges: dict[str, list[HsvRange] | None] = field(
+        init=False, default_factory=dict, compare=False, repr=False
+    )
 
     @property
     def noisy(self) -> bool:
@@ -309,13 +315,18 @@ def label_image(hsv: Image, thresholds: Thresholds) -> Image:
     return cv2.bitwise_and(h_bits, v_bits, dst=h_bits)
 
 
-HsvRange = tuple[tuple[int, int, int], tuple[int, int, int]]  # inclusive (lo, hi) per channel
-
-
 def colour_ranges(thresholds: Thresholds, colour: str) -> list[HsvRange] | None:
     """The HSV boxes whose union is where `colour` passes `label_image`: one per run of its
     hue band (two where it wraps round 0, as red's does) with its S and V ranges; [] where
-    nothing can pass, None where its S or V set is not one range (then `label_image`)."""
+    nothing can pass, None where its S or V set is not one range (then `label_image`).
+    Worked out once per thresholds and colour (the caller must not change the list)."""
+    cache = thresholds._ranges
+    if colour not in cache:
+        cache[colour] = _colour_ranges(thresholds, colour)
+    return cache[colour]
+
+
+def _colour_ranges(thresholds: Thresholds, colour: str) -> list[HsvRange] | None:
     bit = thresholds.bit(colour)
     table = (thresholds.lut.reshape(256, 3) & bit) > 0
     runs = [_runs(table[:, c]) for c in range(3)]
