@@ -13,14 +13,11 @@ import yaml
 
 import floorpilot
 from floorpilot.config import load_config
-from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
-from floorpilot.sim.render import Renderer, RenderOptions
-from floorpilot.sim.site import Pose
-from floorpilot.sim.world import generate_site_seeded
 from floorpilot.vision import FrameIssue, detect
 from floorpilot.vision.result import BlobRejection, DetectedCircle
+from vision.scenes import found, scenes_in_front
 
 GOLDEN = Path(__file__).resolve().parents[1] / "sim" / "golden"
 CFG = load_config()
@@ -245,34 +242,15 @@ def test_dark_grainy_frames_find_the_pattern_in_front():
     """7 lx, full camera gain, JPEG: colour casts and chroma blotches move ink hues out of
     their bands and speckle the ink; the pattern 0.8–1.3 m ahead is still found."""
     cfg = load_config(None, {"simulator.seed": 11, "simulator.routes": 2})
-    site = generate_site_seeded(cfg)
-    camera = CameraModel.from_config(cfg.camera)
-    renderer = Renderer(site, camera, options=RenderOptions.ip_camera())
-    rng = np.random.default_rng(11)
-    found, scenes, grainy = 0, 0, 0
-    for route in site.routes:
-        for i in range(1, len(route.patterns) - 1, 2):
-            p = route.patterns[i]
-            x, y = p.reference.centre_m
-            ax, ay = p.pose.axis
-            back = rng.uniform(0.8, 1.3)
-            pose = Pose(x - back * ax, y - back * ay, math.atan2(ay, ax))
-            frame = renderer.render(pose, 0.0, 7.0, rng)
-            result = detect(frame.image, cfg)
-            grainy += result.thresholds.noisy
-            scenes += 1
-            truth = next(
-                t for t in frame.truth.patterns if t.route == route.colour and t.index == i
-            )
-            found += any(
-                d.colour == route.colour
-                and d.kind is truth.kind
-                and math.dist(d.position_m, truth.robot_xy_m) < 0.05
-                for d in result.patterns
-            )
+    hits, scenes, grainy = 0, 0, 0
+    for frame, truth, colour in scenes_in_front(cfg, 7.0):
+        result = detect(frame.image, cfg)
+        grainy += result.thresholds.noisy
+        scenes += 1
+        hits += found(result, truth, colour)
     assert scenes >= 8
     assert grainy == scenes
-    assert found >= 0.8 * scenes, f"{found} of {scenes}"
+    assert hits >= 0.8 * scenes, f"{hits} of {scenes}"
 
 
 def test_every_dropped_blob_has_a_reason():

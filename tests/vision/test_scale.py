@@ -13,14 +13,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from floorpilot.config import load_config
-from floorpilot.geometry.camera import CameraModel
-from floorpilot.sim.render import Renderer, RenderOptions
-from floorpilot.sim.site import Pose
-from floorpilot.sim.world import generate_site_seeded
 from floorpilot.vision import detect
 from floorpilot.vision.result import Blob, BlobRejection, FrameResult, RejectedBlob
 from floorpilot.vision.scale import Scale, working_scale
 from floorpilot.vision.segment import frame_grain, image_noise, to_hsv
+from vision.scenes import found, scenes_in_front
 
 GOLDEN = Path(__file__).resolve().parents[1] / "sim" / "golden"
 CFG = load_config()
@@ -183,36 +180,15 @@ def test_dark_native_hd_frames_read_as_grainy_and_find_the_pattern():
         "camera.vfov_deg": math.degrees(2 * math.atan(math.tan(math.radians(45.3 / 2)) * 0.5625)),
     }
     cfg = load_config(None, over)
-    site = generate_site_seeded(cfg)
-    renderer = Renderer(
-        site, CameraModel.from_config(cfg.camera), options=RenderOptions.ip_camera()
-    )
     scale = working_scale((1920, 1080), cfg.detector.work_height_px)
     assert scale is not None
-    rng = np.random.default_rng(11)
-    found, scenes, smooth = 0, 0, 0
-    for route in site.routes:
-        for i in range(1, len(route.patterns) - 1, 2):
-            p = route.patterns[i]
-            x, y = p.reference.centre_m
-            ax, ay = p.pose.axis
-            back = rng.uniform(0.8, 1.3)
-            frame = renderer.render(
-                Pose(x - back * ax, y - back * ay, math.atan2(ay, ax)), 0.0, 7.0, rng
-            )
-            result = detect(frame.image, cfg)
-            assert result.thresholds.noisy
-            smooth += not detect(scale.reduce(frame.image), cfg).thresholds.noisy
-            scenes += 1
-            truth = next(
-                t for t in frame.truth.patterns if t.route == route.colour and t.index == i
-            )
-            found += any(
-                d.colour == route.colour
-                and d.kind is truth.kind
-                and math.dist(d.position_m, truth.robot_xy_m) < 0.05
-                for d in result.patterns
-            )
+    hits, scenes, smooth = 0, 0, 0
+    for frame, truth, colour in scenes_in_front(cfg, 7.0):
+        result = detect(frame.image, cfg)
+        assert result.thresholds.noisy
+        smooth += not detect(scale.reduce(frame.image), cfg).thresholds.noisy
+        scenes += 1
+        hits += found(result, truth, colour)
     assert scenes >= 8
     assert smooth >= scenes // 2  # what the full-size reading is for
-    assert found >= 0.9 * scenes, f"{found} of {scenes}"
+    assert hits >= 0.9 * scenes, f"{hits} of {scenes}"
