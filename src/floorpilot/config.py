@@ -227,6 +227,14 @@ class DetectorConfig(_Model):
         description="floorpilot mode: least score (fit of shape, size and spacing) of a "
         "reported pattern",
     )
+    edge_min_score: float = Field(
+        0.45,
+        ge=0,
+        le=1,
+        description="floorpilot mode: least score of a pattern with a circle cut by the image "
+        "border (measured from part of its outline: black checker tiles and clutter at the "
+        "border made paths); at least min_score",
+    )
     paper_min: float = Field(
         0.02,
         ge=0,

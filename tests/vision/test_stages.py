@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -13,7 +14,7 @@ from hypothesis import strategies as st
 from floorpilot.config import load_config
 from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.coverage import circle_image
-from floorpilot.patterns.layout import CircleSize
+from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision import detect as floorpilot_detect
 from floorpilot.vision.blobs import (
     RimCut,
@@ -33,7 +34,7 @@ from floorpilot.vision.ellipses import (
     fit_circles,
     fit_floor_circle,
 )
-from floorpilot.vision.group import Ring, group_metric
+from floorpilot.vision.group import Ring, group_metric, known_score
 from floorpilot.vision.result import Blob, BlobRejection, GroupRejection
 from floorpilot.vision.segment import (
     _floor_level,
@@ -537,6 +538,31 @@ def test_a_circle_cut_by_the_image_edge_is_as_sure_as_the_rim_it_shows():
     assert cut_cut
     assert whole > 0.9
     assert 0.35 <= cut < 0.9
+
+
+def test_a_pattern_with_a_circle_cut_by_the_border_needs_the_edge_score():
+    """`detector.edge_min_score`: a pair scoring between min_score and it is a path while
+    its circles are whole, and rejected (LOW_SCORE) once one is cut by the image border."""
+    camera = CameraModel.from_config(CFG.camera)
+    det = CFG.detector
+    assert det.min_score < det.edge_min_score
+    fit = 0.35  # pair score √(fit²) = 0.35: above min_score (0.15), under edge_min_score (0.45)
+    small, large = _ring(2.0, 0.0, CircleSize.SMALL, fit), _ring(2.25, 0.0, CircleSize.LARGE, fit)
+    (path,), _ = group_metric([small, large], CFG.patterns, det, camera)
+    assert det.min_score < path.score < det.edge_min_score
+    cut = replace(large, blob=replace(large.blob, touches_edge=True))
+    chosen, rejected = group_metric([small, cut], CFG.patterns, det, camera)
+    assert chosen == []
+    assert GroupRejection.LOW_SCORE in {r.reason for r in rejected}
+    assert known_score(PatternKind.PATH, (small, large), CFG.patterns, det) is not None
+    assert known_score(PatternKind.PATH, (small, cut), CFG.patterns, det) is None
+    # a cut pattern that fits well is kept
+    sure = [replace(small, fit=1.0), replace(cut, fit=1.0)]
+    (kept,), _ = group_metric(sure, CFG.patterns, det, camera)
+    assert kept.score >= det.edge_min_score
+    # edge_min_score 0 leaves min_score alone in charge
+    lax = det.model_copy(update={"edge_min_score": 0.0})
+    assert len(group_metric([small, cut], CFG.patterns, lax, camera)[0]) == 1
 
 
 def test_a_pair_whose_radii_hardly_differ_is_not_a_path():

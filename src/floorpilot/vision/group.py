@@ -146,7 +146,17 @@ def known_score(
         score = _triple_score(rings[0], rings[1], rings[2], patterns, tol)
     else:
         return None
-    return score if score >= detector.min_score else None
+    return score if score >= least_score(rings, detector) else None
+
+
+def least_score(rings: Sequence[Ring], detector: DetectorConfig) -> float:
+    """The least score of a pattern of `rings`: `detector.min_score`, or
+    `detector.edge_min_score` where one of them is cut by the image border (its floor
+    circle measured from part of its outline: a black checker tile or clutter at the border
+    made a path's large circle with another blob one spacing away)."""
+    if any(r.blob.touches_edge for r in rings):
+        return max(detector.min_score, detector.edge_min_score)
+    return detector.min_score
 
 
 # each kind's circles tail to head (a grouping's rings, a detected pattern's circles)
@@ -283,10 +293,12 @@ def group_metric(
     for c in cands:
         if any(id(r) in far for r in c[2].rings):
             reject(c[2].rings, GroupRejection.TOO_FAR)
-        elif c[1] < detector.min_score:
+        elif c[1] < least_score(c[2].rings, detector):
             reject(c[2].rings, GroupRejection.LOW_SCORE)  # clutter that happens to line up
     kept = [
-        c for c in cands if c[1] >= detector.min_score and not far & {id(r) for r in c[2].rings}
+        c
+        for c in cands
+        if c[1] >= least_score(c[2].rings, detector) and not far & {id(r) for r in c[2].rings}
     ]
     return _select(kept, rejected)
 

@@ -64,7 +64,7 @@ class GroupRejection(StrEnum):
     SIZES = "sizes"  # sizes do not differ as large vs small (the paper's R test)
     NOT_IN_LINE = "not_in_line"  # three circles not on one line
     CONFLICT = "conflict"  # shares a circle with a better grouping
-    LOW_SCORE = "low_score"  # fits too loosely (below detector.min_score)
+    LOW_SCORE = "low_score"  # fits too loosely (below min_score, or edge_min_score: border-cut)
     TOO_FAR = "too_far"  # its small circle would image under half of T there: not a circle
     NO_PAPER = "no_paper"  # no paper round any of its circles (detector.paper_min)
     OFF_SHEET = "off_sheet"  # a triple's circle shows none of the paper round another
