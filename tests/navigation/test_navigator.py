@@ -363,6 +363,30 @@ def test_a_partial_path_whose_third_circle_is_ahead_is_not_looked_at():
     assert not any(isinstance(c, Pan) for c in d.commands)
 
 
+def test_a_partial_path_where_the_goal_was_seen_whole_is_that_goal():
+    """The Destination seen whole 4 m ahead; 1 m from it only two of its circles show (its
+    near large circle out of view below, where panning cannot help): they are driven onto
+    as the Destination, its middle, not as a path pattern to turn on."""
+    n, robot = nav(), Robot()
+    d = step(n, robot, frame(goal(PatternKind.DESTINATION, (4.0, 0.0))))
+    assert d.commands == (Move(pytest.approx(3.0)),)
+    # the robot is at (3, 0): the middle (small) circle 1 m ahead, the far large one beyond
+    pair = path((1.25, 0.0), heading_deg=0, partial=True)  # small at (1.0, 0)
+    d = step(n, robot, frame(pair))
+    assert d.arrival is PatternKind.DESTINATION
+    assert d.commands == (Move(pytest.approx(1.0)),)
+    assert n.status().patterns_reached == 0
+    # a pair whose goal middle would lie 0.35 m from where the Destination was seen (more
+    # than half a spacing and 3 % of 4 m) is a path pattern as before
+    n, robot = nav(), Robot()
+    step(n, robot, frame(goal(PatternKind.DESTINATION, (4.0, 0.0))))
+    other = path((0.9, 0.0), heading_deg=0, partial=True)  # small at (0.65, 0)
+    d = step(n, robot, frame(other))
+    assert d.arrival is None
+    assert d.commands == (Move(pytest.approx(0.9)), Rotate(pytest.approx(0.0)))
+    assert n.status().patterns_reached == 1
+
+
 def test_the_places_looked_at_outbound_are_looked_at_again_for_home():
     """A place checked for the Destination's third circle is checked again inbound, for
     Home's: the goal, and so where its third circle would be, has changed."""

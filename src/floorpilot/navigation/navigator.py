@@ -54,6 +54,7 @@ _PAN_ZERO_RAD = 1e-6
 # it lies above or below the view, where panning does not bring it in)
 _THIRD_PAN_MIN_RAD = math.radians(20.0)
 _MIN_GAIN_M = 0.5  # floorpilot: stop short only when that leaves at least this much to drive
+_GOAL_SEEN_SLACK = 0.03  # a goal seen whole is looked for again within this × its range then
 
 
 class NavState(StrEnum):
@@ -173,6 +174,9 @@ class Navigator:
         # since the last pattern reached; and whether the camera is panned to one now
         self._third_checked: list[tuple[float, float]] = []
         self._third_look = False
+        # floorpilot: where this leg's goal (its middle circle, odometry frame) was last seen
+        # whole, and from how far (`_as_goal_seen`)
+        self._goal_seen: tuple[tuple[float, float], float] | None = None
 
     # ---- public --------------------------------------------------------------------------
     @property
@@ -212,6 +216,7 @@ class Navigator:
             return self._fail(FailureReason.STEP_BUDGET, f"{nav.max_steps} steps used")
         if self.state is NavState.AT_DESTINATION:
             self.travel, self.state = Travel.INBOUND, NavState.ACQUIRE
+            self._goal_seen = None
             self._reset_search()
             return self._decide((Rotate(math.pi),), "at the destination: turn 180° for home")
         if frame is None or frame.issue is not FrameIssue.NONE:
@@ -225,6 +230,8 @@ class Navigator:
             self._route_heading_rad = report.pose.heading_rad
         sightings = forward_sightings(frame, self.route_colour, self.travel)
         target = self._choose(self._not_visited(sightings, report), report)
+        if self.closed_loop and target is not None and target.kind is goal_kind(self.travel):
+            self._goal_seen = (to_world(report.pose, target.reference_m), target.distance_m)
         if self.state in (NavState.ACQUIRE, NavState.SEARCH_LEG, NavState.SWEEP):
             if target is not None:
                 return self._sighted(target, report)
@@ -380,6 +387,8 @@ class Navigator:
                 f"{name} at {d:.2f} m: drive to {stop_m:g} m short and look again",
                 target,
             )
+        target = self._as_goal_seen(target, report)
+        d, name = target.distance_m, self._name(target)
         look = self._look_at_third(target, report)
         if look is not None:
             return look
@@ -416,6 +425,32 @@ class Navigator:
             target,
             arrival=PatternKind.HOME,
         )
+
+    def _as_goal_seen(self, target: Sighting, report: RobotReport) -> Sighting:
+        """floorpilot mode: a `partial` path pattern about to be driven onto, two of whose
+        circles are where this leg's goal was seen whole (farther away: its third circle out
+        of view below now), as that goal, its middle circle the reference; else `target`. A
+        Destination seen 4 m ahead was otherwise driven onto as a path and left behind."""
+        if (
+            not self.closed_loop
+            or self._goal_seen is None
+            or target.kind is not PatternKind.PATH
+            or target.goal_third_m is None
+        ):
+            return target
+        goal = goal_kind(self.travel)
+        (rx, ry), (tx, ty) = target.reference_m, target.goal_third_m
+        # Home: small, large, small (its middle the pair's large circle, the reference);
+        # Destination: large, small, large (its middle the pair's small one, half-way)
+        middle = (rx, ry) if goal is PatternKind.HOME else ((rx + tx) / 2, (ry + ty) / 2)
+        seen_xy, seen_from_m = self._goal_seen
+        # odometry since, and the far sighting's error: well under a pattern spacing
+        tolerance_m = 0.5 * self.config.patterns.spacing_m + _GOAL_SEEN_SLACK * seen_from_m
+        gap = math.dist(to_world(report.pose, middle), seen_xy)
+        if gap > tolerance_m:
+            return target
+        nearest = min(target.nearest_m, math.hypot(tx, ty))
+        return Sighting(target.index, goal, middle, nearest, None)
 
     def _look_at_third(self, target: Sighting, report: RobotReport) -> Decision | None:
         """floorpilot mode: before driving onto a `partial` path pattern, pan once to where
