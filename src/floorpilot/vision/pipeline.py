@@ -8,7 +8,7 @@ them (`sheets`, one HSV pass over the far band); and each colour's blobs become 
 groupings and checked patterns (`per_colour`). With
 `previous`, only the regions around the previous frame's circles are searched first
 (`tracking`); when that does not find every previous pattern, the full frame is searched.
-A frame taller than `detector.work_height_px` is searched area-reduced to it and its result
+A frame taller than `detector.work_height_px` is searched reduced to it and its result
 mapped back (`scale`). paper mode runs the published pipeline on the full frame as given.
 """
 
@@ -141,8 +141,10 @@ def _search_floorpilot(
     config: Config,
     previous: FrameResult | None,
     size: tuple[int, int],
-    min_grain_v: Callable[[], float] = lambda: 0.0,
+    least_grain_v: Callable[[], float] = lambda: 0.0,
 ) -> FrameResult:
+    """floorpilot mode: tracking first where `previous` allows it, else the whole frame, its
+    grain taken as at least `least_grain_v()` (asked for only then)."""
     camera = _camera(config.camera, config.camera.model, size)
     tracked = None
     if (
@@ -154,7 +156,7 @@ def _search_floorpilot(
         tracked = detect_tracked(frame, config, camera, previous, _detect_floorpilot)
     if tracked is not None:
         return tracked
-    return _detect_floorpilot(frame, config, camera, None, min_grain_v=min_grain_v())
+    return _detect_floorpilot(frame, config, camera, None, min_grain_v=least_grain_v())
 
 
 @functools.lru_cache(maxsize=32)
