@@ -124,8 +124,7 @@ def frame_grain(bgr: Image) -> float:
     if half.ndim == 3:  # V = max(B, G, R); numpy's max over the channel axis is 20× slower
         b, g, r = cv2.split(half)[:3]
         half = cv2.max(cv2.max(b, g), r)
-    v = half
-    return _grain(np.ascontiguousarray(v))
+    return _grain(np.ascontiguousarray(half))
 
 
 def _grain(rows: Image) -> float:
