@@ -285,3 +285,32 @@ def test_a_far_large_circle_whose_tips_washed_out_is_sized_with_them():
     bare, rejected, _ = _groupings_of(_faded_far_path(0.0)[0])
     assert bare == []
     assert [r.reason for r in rejected] == [BlobRejection.WRONG_SIZE]
+
+
+def test_a_partner_must_be_ink_like_its_large_circles_not_a_tint_the_mask_passes():
+    """A pale green tint one spacing from a lone large circle passes the colour mask (its
+    saturation is over the threshold, its hue green) and fills the small circle's place,
+    but lies near the paper on the line from the paper to the large circle's ink: no
+    partner. The same place drawn as a blend of the ink itself (a washed-out far sliver)
+    is still found."""
+    from floorpilot.vision.partner import _LEAST_REACH
+    from floorpilot.vision.verify import ink_reach
+
+    tint = np.array([190.0, 250.0, 180.0])  # BGR: HSV saturation 71, hue green (64)
+    frame, large, small = _far_path(1.0)
+    _draw(frame, small, CFG.patterns.small_diameter_m / 2, tint)
+    thr = _thresholds()
+    found = _found(frame, large, CircleSize.LARGE)
+    r_small = CFG.patterns.small_diameter_m / 2
+    # the premise: the mask takes the tint for a small circle, and it is hardly ink
+    tinted = third_circle(frame, thr, "green", small, r_small, CircleSize.SMALL, CAMERA)
+    assert tinted is not None
+    line = ink_line(frame, found.blob)
+    assert line is not None
+    assert ink_reach(np.full((1, 1, 3), tint, np.uint8), np.ones((1, 1), bool), line) < (
+        _LEAST_REACH
+    )
+    assert find_partners([found], frame, thr, CFG.patterns, CAMERA, 0.2) == []
+    inked, _, _ = _far_path(0.45)
+    (pair,) = find_partners([found], inked, thr, CFG.patterns, CAMERA, 0.2)
+    assert math.dist(pair[0].ground_m, small) < 0.03

@@ -7,7 +7,9 @@ lies one pattern spacing from the large one, in an unknown direction. `find_part
 for it in the colour's lenient mask round each lone large circle, and where that finds none,
 among the pixels that blend the large circle's own ink with its paper (`mixture`): each
 piece of ink whose floor position is one spacing away is checked like a missing third
-circle (`verify.third_circle`: ink filling the projected circle, clear surroundings).
+circle (`verify.third_circle`: ink filling the projected circle, clear surroundings, and
+ink like the large circle's own: its inkiest pixels reach `_LEAST_REACH` of the way from
+the large circle's paper to its ink).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from floorpilot.geometry.coverage import floor_rim_m
 from floorpilot.patterns.layout import CircleSize
 from floorpilot.vision.blobs import components
 from floorpilot.vision.group import Ring
-from floorpilot.vision.mixture import ink_line, mixture_mask
+from floorpilot.vision.mixture import InkLine, ink_line, mixture_mask
 from floorpilot.vision.segment import Thresholds
 from floorpilot.vision.verify import colour_ink, third_circle
 
@@ -37,6 +39,7 @@ Image = NDArray[Any]
 _MAX_SEARCHES = 6  # lone large circles searched per colour and frame, nearest first
 _MIN_PIECE_PX = 4  # least ink of a piece worth checking
 _MAX_CHECKS = 3  # pieces checked per lone circle, nearest one spacing away first
+_LEAST_REACH = 0.15  # a partner's inkiest pixels: this far from paper to its large one's ink
 
 
 def _window(
@@ -87,7 +90,16 @@ def find_partners(
     motifs; within it, a true small circle whose colour the noise washed out under the
     full-resolution threshold still shows in the lenient mask, where chroma noise pushes
     its pixels off the mix's line (dark recall on three seeded accuracy sets +1.0 to +1.4
-    points, dim +0.3 on one, for two more false positives in all)."""
+    points, dim +0.3 on one, for two more false positives in all).
+
+    Either way a partner must be ink like its large circle's (`_LEAST_REACH`, where the
+    large circle's paper-to-ink line can be measured). A lenient mask also passes a dark
+    tile's faint tint of the hue, and a chroma fringe: on three seeded 640×480 accuracy
+    sets (1000 frames each) the six false paths it made reached -0.02 to 0.12; the true
+    partners reached 0.4 or more but three, at 0.17, 0.27 and 0.38 (a far sliver blends
+    with its paper more than a nearer third circle, which must reach `verify`'s 0.4).
+    False positives 28 -> 25 (seed 2024 bright 2 -> 1, seed 7 dim 3 -> 2, seed 11 dark
+    7 -> 6, whose recall went 91.3 -> 91.5 %), recall unchanged everywhere else."""
     h, w = frame.shape[:2]
     sp, r_small = patterns.spacing_m, patterns.small_diameter_m / 2
     found: list[tuple[Ring, Ring]] = []
@@ -102,10 +114,10 @@ def find_partners(
         within = math.hypot(*large.ground_m) <= within_m
         small = None
         if by_colour and (within or not grainy):
-            small = _partner(colour_ink(thr, large.blob.colour), *args, scan=grainy)
+            small = _partner(colour_ink(thr, large.blob.colour), *args, line, scan=grainy)
         if small is None and within and (pair_line := line()) is not None:
             mixed = functools.partial(mixture_mask, line=pair_line)
-            small = _partner(mixed, *args, scan=grainy)
+            small = _partner(mixed, *args, line, scan=grainy)
         if small is not None:
             found.append((small, large))
     return found
@@ -122,10 +134,12 @@ def _partner(
     spacing_m: float,
     spacing_tolerance: float,
     r_small: float,
+    like: Callable[[], InkLine | None] | None = None,
     scan: bool = False,
 ) -> Ring | None:
     """The small circle of `large` among the ink (`ink_of`) of the window `crop` at
-    `offset`: a piece one spacing away that `verify.third_circle` confirms, whole. With
+    `offset`: a piece one spacing away that `verify.third_circle` confirms, whole, and as
+    inky as `like()` (the large circle's paper-to-ink line) asks, where given. With
     `scan`, where no piece's centre does, the places one spacing away that fall on ink
     (`_on_spacing_circle`)."""
     ink = ink_of(crop).astype(np.uint8)
@@ -146,7 +160,16 @@ def _partner(
         places += _on_spacing_circle(ink, offset, large, camera, spacing_m)
     for centre in places:
         small = third_circle(
-            frame, thr, large.blob.colour, centre, r_small, CircleSize.SMALL, camera, ink_of
+            frame,
+            thr,
+            large.blob.colour,
+            centre,
+            r_small,
+            CircleSize.SMALL,
+            camera,
+            ink_of,
+            like,
+            least_reach=_LEAST_REACH,
         )
         if small is not None and not small.blob.touches_edge:  # found by place: whole
             return small

@@ -87,12 +87,13 @@ def third_circle(
     camera: CameraModel,
     ink_of: Callable[[Image], NDArray[np.bool_]] | None = None,
     like: Callable[[], InkLine | None] | None = None,
+    least_reach: float = _REACH,
 ) -> Ring | None:
     """The circle of `colour` expected at `centre_m` (robot frame) if the frame shows one.
     `ink_of(crop)`: which pixels of a BGR crop are ink, each judged on its own (default:
     `thr`'s mask of `colour`). `like()`: the ink line (paper to ink) of a circle of the same
     pattern, asked for once the circle is found; the inkiest of its pixels must then reach
-    `_REACH` of the way along it (`ink_reach`). None (or a line too faint to measure): not
+    `least_reach` of the way along it (`ink_reach`). None (or a line too faint to measure): not
     judged. The disc's own box is judged first: most places checked hold no circle, and
     the ring round it is looked at only where the disc is filled."""
     px = camera.ground_to_pixel(floor_rim_m(*centre_m, radius_m, _RIM_POINTS))
@@ -131,7 +132,7 @@ def third_circle(
         return None
     part = (ink & near).astype(np.uint8)
     line = like() if like is not None else None
-    if line is not None and ink_reach(crop, part > 0, line) < _REACH:
+    if line is not None and ink_reach(crop, part > 0, line) < least_reach:
         return None  # a tint of the floor, not ink like its pattern's
     m = cv2.moments(part, binaryImage=True)
     (cu, cv), axes, angle = moment_ellipse(m)
