@@ -26,7 +26,7 @@ from floorpilot.navigation.commands import Command
 from floorpilot.navigation.navigator import NavState
 from floorpilot.navigation.observe import Sighting
 from floorpilot.sim.site import Pose, to_world
-from floorpilot.vision.overlay import draw_overlay
+from floorpilot.vision.overlay import draw_overlay, ui_scale
 from floorpilot.vision.result import FrameResult
 
 __all__ = ["LOG_SCHEMA", "MissionRecorder", "PlotFn", "StepRecord", "Track", "pose_dict"]
@@ -175,25 +175,20 @@ class MissionRecorder:
             target = None if record.target is None else record.target.index
             image = draw_overlay(image, r, self.config, target=target)
         h, w = image.shape[:2]
-        out = np.zeros((h + _HUD_PX, w, 3), np.uint8)
-        out[_HUD_PX:] = image
+        k = ui_scale(image.shape)  # the status lines as large on a 1080p frame as on 480 rows
+        hud, thick = round(_HUD_PX * k), max(1, round(k))
+        out = np.zeros((h + hud, w, 3), np.uint8)
+        out[hud:] = image
         head = (
             f"step {record.step}  t {record.mission_time_s:6.1f} s  {record.travel.value}  "
             f"{record.state.value}  pan {math.degrees(record.pan_rad):+.0f}"
         )
-        cv2.putText(
-            out, head, (6, 13), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (255, 255, 255), 1, cv2.LINE_AA
-        )
-        cv2.putText(
-            out,
-            record.note[: w // 6],
-            (6, 28),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.38,
-            (120, 220, 255),
-            1,
-            cv2.LINE_AA,
-        )
+        font = cv2.FONT_HERSHEY_SIMPLEX
+        org = (round(6 * k), round(13 * k))
+        cv2.putText(out, head, org, font, 0.42 * k, (255, 255, 255), thick, cv2.LINE_AA)
+        note = record.note[: int(w // (6 * k))]
+        org = (round(6 * k), round(28 * k))
+        cv2.putText(out, note, org, font, 0.38 * k, (120, 220, 255), thick, cv2.LINE_AA)
         return out
 
     def _video_frame(self, frame: NDArray[np.uint8]) -> None:
