@@ -111,6 +111,26 @@ def test_a_completion_scoring_under_the_minimum_leaves_the_pair_a_path():
     assert done.kind is PatternKind.HOME
 
 
+def test_a_completion_with_a_circle_the_border_cuts_must_reach_the_edge_minimum():
+    """As grouping judges it (`group.least_score`): a pair whose large circle the image
+    border cuts completes only with a score of `edge_min_score` or more."""
+    frame = np.full((480, 640, 3), 225, np.uint8)
+    small, large = (3.0, 0.2), (3.25, 0.2)
+    for centre, r in ((small, 0.05), (large, 0.10), ((3.5, 0.2), 0.05)):
+        _draw(frame, centre, r, RED)
+    cut = _ring(*large, CircleSize.LARGE)
+    cut = replace(cut, blob=replace(cut.blob, touches_edge=True))
+    pair = Grouping(PatternKind.PATH, "red", (_ring(*small, CircleSize.SMALL), cut), None, 0.4)
+    args = ([pair], frame, _thresholds(), CFG.patterns, CAMERA, 0.15)
+    (kept,) = complete_triples(*args, edge_min_score=0.45)  # 0.4 × 0.9 is under 0.45
+    assert kept is pair
+    (done,) = complete_triples(*args, edge_min_score=0.3)
+    assert done.kind is PatternKind.HOME
+    whole = replace(pair, rings=(pair.rings[0], _ring(*large, CircleSize.LARGE)))
+    (home,) = complete_triples([whole], *args[1:], edge_min_score=0.45)  # nothing cut
+    assert home.kind is PatternKind.HOME
+
+
 def _path_scene(background_bgr, paper: bool) -> np.ndarray:
     frame = np.full((480, 640, 3), background_bgr, np.uint8)
     if paper:  # an A3 sheet under the pattern

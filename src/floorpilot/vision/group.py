@@ -40,6 +40,8 @@ __all__ = [
     "group_metric",
     "group_paper",
     "known_score",
+    "least_score",
+    "least_score_of",
 ]
 
 
@@ -154,9 +156,15 @@ def least_score(rings: Sequence[Ring], detector: DetectorConfig) -> float:
     `detector.edge_min_score` where one of them is cut by the image border (its floor
     circle measured from part of its outline: a black checker tile or clutter at the border
     made a path's large circle with another blob one spacing away)."""
+    return least_score_of(rings, detector.min_score, detector.edge_min_score)
+
+
+def least_score_of(rings: Sequence[Ring], min_score: float, edge_min_score: float) -> float:
+    """`least_score` from the two scores: `edge_min_score` (at least `min_score`) where one
+    of `rings` is cut by the image border, else `min_score`."""
     if any(r.blob.touches_edge for r in rings):
-        return max(detector.min_score, detector.edge_min_score)
-    return detector.min_score
+        return max(min_score, edge_min_score)
+    return min_score
 
 
 # each kind's circles tail to head (a grouping's rings, a detected pattern's circles)

@@ -88,6 +88,7 @@ def colour_groupings(
             config.detector.min_score,
             paper=(thr.median_v, config.detector.paper_min),
             mixture_from_m=_small_circle_range_m(config, camera, _PARTNER_AREA_T),
+            edge_min_score=config.detector.edge_min_score,
         )
     by_hue = bool(g) and _by_hue(g[0].colour, config)
     g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min, by_hue)

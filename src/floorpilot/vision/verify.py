@@ -28,7 +28,7 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.coverage import floor_rim_m
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import moment_ellipse, touches_border
-from floorpilot.vision.group import Grouping, Ring
+from floorpilot.vision.group import Grouping, Ring, least_score_of
 from floorpilot.vision.mixture import InkLine, core_bgr, ink_line, mixture_mask
 from floorpilot.vision.result import Blob
 from floorpilot.vision.segment import Thresholds, label_image, to_hsv
@@ -173,10 +173,13 @@ def complete_triples(
     min_score: float = 0.0,
     paper: tuple[float, float] | None = None,
     mixture_from_m: float = math.inf,
+    edge_min_score: float = 0.0,
 ) -> list[Grouping]:
     """Each whole (not `partial`) path pair whose third circle of a home or destination shows
     in the frame, as that home or destination; every other grouping as it is. A completion
-    scoring under `min_score` (`detector.min_score`) is not taken: the pair stays a path.
+    scoring under `min_score` (`detector.min_score`), or under `edge_min_score`
+    (`detector.edge_min_score`) where one of its circles is cut by the image border
+    (`group.least_score_of`, as grouping judges it), is not taken: the pair stays a path.
     With `paper` = (the frame's median V, `detector.paper_min`), the third circle must have
     paper round it too (`on_paper`): a floor's own motif disc one spacing beyond a path
     pattern's sheet is not its third circle. A third circle `mixture_from_m` or further
@@ -215,7 +218,7 @@ def complete_triples(
             middle, end = (large, small) if kind is PatternKind.HOME else (small, large)
             tail, head = sorted((end, third), key=lambda r: math.hypot(*r.ground_m))
             score = float(g.score * _SCORE * min(1.0, third.fit))
-            if score < min_score:
+            if score < least_score_of((tail, middle, head), min_score, edge_min_score):
                 continue
             out.append(
                 replace(g, kind=kind, rings=(tail, middle, head), direction=None, score=score)
