@@ -569,9 +569,8 @@ def markdown(
             "640×480 view, at more pixels per degree: the farthest patterns, at the top of "
             "that view, are out of it, so fewer are expected). floorpilot mode searches frames "
             "taller than `detector.work_height_px` reduced to it and reads the camera's grain "
-            "at full size; *expected* takes `detector.t_min_area_px` at that resolution; paper "
-            "mode "
-            "searches the frames as they are.",
+            "at full size; *expected* takes `detector.t_min_area_px` at that resolution; "
+            "paper mode searches the frames as they are.",
             "",
         ]
     lines += [
