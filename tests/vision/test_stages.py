@@ -25,7 +25,12 @@ from floorpilot.vision.blobs import (
     reclose,
     reopen,
 )
-from floorpilot.vision.circles import deviation_allowed_px, lateral_radius_m, ring_from_fit
+from floorpilot.vision.circles import (
+    deviation_allowed_px,
+    lateral_radius_m,
+    ring_from_fit,
+    rings_of,
+)
 from floorpilot.vision.ellipses import (
     ellipse_deviation_px,
     ellipse_deviations_px,
@@ -35,6 +40,7 @@ from floorpilot.vision.ellipses import (
     fit_floor_circle,
 )
 from floorpilot.vision.group import Ring, group_metric, known_score
+from floorpilot.vision.pipeline import _detect_paper
 from floorpilot.vision.result import Blob, BlobRejection, GroupRejection
 from floorpilot.vision.segment import (
     _floor_level,
@@ -518,8 +524,6 @@ def test_too_far_is_where_a_small_circle_images_under_half_of_t():
 
 
 def test_a_circle_cut_by_the_image_edge_is_as_sure_as_the_rim_it_shows():
-    from floorpilot.vision.circles import rings_of
-
     cam = CameraModel.from_config(CFG.camera)
     t = np.linspace(0, math.tau, 720, endpoint=False)
     fits = []
@@ -758,3 +762,26 @@ def test_a_pair_whose_third_circle_would_be_cut_by_the_image_edge_is_partial():
     inside = [_ring(1.2, 0.125, small), _ring(1.2, -0.125, large)]  # both thirds wholly in
     (whole,), _ = group_metric(inside, CFG.patterns, CFG.detector, camera)
     assert not whole.partial
+
+
+def test_a_blob_above_the_horizon_is_off_the_floor():
+    """A configured camera never sees the horizon (tilt must exceed α), but a camera model
+    tilted less does: an ellipse above its horizon is no floor circle in either mode, and
+    says why (`off_floor`); the same ellipse below it is a ring."""
+    level = replace(CameraModel.from_config(CFG.camera), tilt_rad=math.radians(5.0))
+    horizon_v = level.cy_px - level.fy_px * math.tan(level.tilt_rad)
+    assert 100 < horizon_v < 200  # in view
+    frame = np.full((480, 640, 3), 235, np.uint8)
+    for v in (60, 330):  # above, and below, the horizon
+        cv2.ellipse(frame, (320, v), (40, 14), 0, 0, 360, (20, 20, 20), -1)
+    black = (drawn_ellipse(320, 60, 40, 14, 0, (640, 480)) > 0).astype(np.uint8)
+    above = measure_component(
+        black[46:75, 280:361], np.array([280, 46, 81, 29, 0]), "black", (0, 0), (640, 480)
+    )
+    (ring,) = rings_of([above], level, CFG)
+    assert ring is BlobRejection.OFF_FLOOR
+    paper = load_config(overrides={"detector.mode": "paper"})
+    result = _detect_paper(frame, paper, level)
+    reasons = {r.blob.centroid_px[1] < horizon_v: r.reason for r in result.rejected_blobs}
+    assert reasons.get(True) is BlobRejection.OFF_FLOOR
+    assert False not in reasons  # the one below the horizon is not rejected

@@ -213,9 +213,9 @@ def rings_of(
         sized = [i for i, ok in zip(whole, plausible, strict=True) if ok]
         spread = ellipse_deviations_px([cands[i] for i in sized]).tolist()
         deviations = dict(zip(sized, spread, strict=True))
-        for i, ok in zip(whole, plausible, strict=True):
-            if not ok:
-                out[i] = BlobRejection.WRONG_SIZE
+        for i, ok, k in zip(whole, plausible, per_m.tolist(), strict=True):
+            if not ok:  # (a centroid above the horizon has no floor scale: NaN)
+                out[i] = BlobRejection.WRONG_SIZE if math.isfinite(k) else BlobRejection.OFF_FLOOR
                 continue
             c = cands[i]
             # a dark frame's high gain roughens outlines: allow half as much again
