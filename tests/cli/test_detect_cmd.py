@@ -36,8 +36,8 @@ def test_detect_table_and_errors(tmp_path: Path):
     bad = tmp_path / "bad.jpg"
     bad.write_bytes(b"not a jpeg")
     result = runner.invoke(app, ["detect", str(bad)])
-    assert result.exit_code == 0
-    assert "not a readable image" in result.output
+    assert result.exit_code == 1
+    assert "not a readable image" in result.stderr
     result = runner.invoke(app, ["detect"])
     assert result.exit_code == 2
     result = runner.invoke(app, ["detect", str(bad), "--route", "pink"])
@@ -59,3 +59,25 @@ def test_detect_camera_source_from_a_video_file(tmp_path: Path):
     assert lines[0]["patterns"]
     result = runner.invoke(app, ["detect", "--camera", str(tmp_path / "missing.mp4")])
     assert result.exit_code == 2
+
+
+def test_detect_searches_every_readable_image_and_says_which_were_not(tmp_path: Path):
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not a png")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    missing = tmp_path / "missing.jpg"
+    good = GOLDEN / "clean_full.jpg"
+    args = ["detect", str(bad), str(missing), str(empty), str(good), "--json"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 1
+    (line,) = result.stdout.splitlines()  # stdout: the readable image's result alone
+    assert json.loads(line)["image"] == "clean_full.jpg"
+    assert json.loads(line)["patterns"]
+    said = result.stderr.splitlines()
+    assert said == [
+        f"{bad}: not a readable image",
+        f"{missing}: no such file or folder",
+        f"{empty}: no images (.bmp, .jpeg, .jpg, .png, .tif, .tiff, .webp) in this folder",
+    ]
+    assert runner.invoke(app, ["detect", str(good), "--json"]).exit_code == 0

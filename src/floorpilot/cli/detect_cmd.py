@@ -12,7 +12,14 @@ import cv2
 import typer
 from rich.table import Table
 
-from floorpilot.cli.common import ConfigOpt, SetOpt, console, fail, load_cli_config
+from floorpilot.cli.common import (
+    ConfigOpt,
+    SetOpt,
+    console,
+    err_console,
+    fail,
+    load_cli_config,
+)
 from floorpilot.config import Config
 from floorpilot.geometry.measures import Travel
 from floorpilot.io import FrameStatus, SourceEvent, SourceSpecError, open_source
@@ -22,10 +29,16 @@ from floorpilot.vision.overlay import draw_overlay
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
 
 
-def _images(paths: list[Path]) -> Iterator[Path]:
+def _images(paths: list[Path]) -> Iterator[Path | str]:
+    """Each image to search, in order, or a line saying why an argument gives none."""
     for p in paths:
         if p.is_dir():
-            yield from sorted(q for q in p.iterdir() if q.suffix.lower() in _IMAGE_SUFFIXES)
+            found = sorted(q for q in p.iterdir() if q.suffix.lower() in _IMAGE_SUFFIXES)
+            if not found:
+                yield f"{p}: no images ({', '.join(sorted(_IMAGE_SUFFIXES))}) in this folder"
+            yield from found
+        elif not p.exists():
+            yield f"{p}: no such file or folder"
         else:
             yield p
 
@@ -119,7 +132,10 @@ def detect_command(
     ] = Travel.OUTBOUND,
     track: Annotated[bool, typer.Option(help="Track between consecutive frames.")] = True,
 ) -> None:
-    """Find floor patterns and print what was found (a table, or JSON lines)."""
+    """Find floor patterns and print what was found (a table, or JSON lines).
+
+    An argument that gives no readable image is said on stderr and the rest are searched;
+    the exit status is then 1."""
     cfg = load_cli_config(config, sets)
     if route is not None and route not in cfg.patterns.colours:
         fail(f"--route: {route!r} is not configured; allowed: {', '.join(cfg.patterns.colours)}")
@@ -139,13 +155,15 @@ def detect_command(
         return
     if not images:
         fail("give images or folders to search, or --camera SOURCE")
-    previous = None
+    previous, unread = None, 0
     for path in _images(images):
-        frame = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        result = detect(frame, cfg, previous=previous if track else None, image=path.name)
-        if frame is None:
-            console.print(f"{path}: not a readable image", markup=False, soft_wrap=True)
+        frame = None if isinstance(path, str) else cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if isinstance(path, str) or frame is None:  # on stderr: stdout holds results alone
+            unread += 1
+            why = path if isinstance(path, str) else f"{path}: not a readable image"
+            err_console.print(why, markup=False, soft_wrap=True)
             continue
+        result = detect(frame, cfg, previous=previous if track else None, image=path.name)
         _emit(
             frame,
             result,
@@ -157,6 +175,8 @@ def detect_command(
             travel=travel,
         )
         previous = result
+    if unread:  # every other image was searched; the status says some could not be
+        raise typer.Exit(1)
 
 
 def _live(
