@@ -283,8 +283,8 @@ def test_a_far_large_circle_whose_tips_washed_out_is_sized_with_them():
     assert not [r for r in rejected if r.reason is BlobRejection.WRONG_SIZE]
     # without the faded tips (paper there) the middle alone is no circle: no pattern
     bare, rejected, _ = _groupings_of(_faded_far_path(0.0)[0])
-    assert bare == []
-    assert [r.reason for r in rejected] == [BlobRejection.WRONG_SIZE]
+    assert bare == []  # (and its small circle is left alone)
+    assert [r.reason for r in rejected] == [BlobRejection.WRONG_SIZE, BlobRejection.UNGROUPED]
 
 
 def test_a_partner_must_be_ink_like_its_large_circles_not_a_tint_the_mask_passes():

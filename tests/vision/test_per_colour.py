@@ -111,3 +111,33 @@ def test_a_circle_joined_to_a_floor_of_its_colour_by_a_thin_bridge_is_opened_off
         and r.blob.bbox_px[1] <= small.centroid_px[1] <= r.blob.bbox_px[3]
         for r in unopened.rejected_blobs
     )
+
+
+def test_a_circle_of_no_pattern_is_reported_ungrouped():
+    """A circle that no pattern takes is a rejected blob with its reason (`ungrouped`), in
+    both modes; the circles of a found pattern are not."""
+    from floorpilot.vision import detect
+    from floorpilot.vision.result import BlobRejection
+    from vision.supersampled import Floor
+
+    floor = Floor(CAMERA)
+    floor.fill([(0.9, -0.6), (0.9, 0.6), (1.6, 0.6), (1.6, -0.6)], (235, 238, 240))  # sheets
+    red = (40, 35, 205)
+    floor.disc((1.1, -0.3), 0.05, red)  # a path: small, then large one spacing on
+    floor.disc((1.35, -0.3), 0.1, red)
+    floor.disc((1.25, 0.35), 0.1, red)  # a large circle alone on its sheet
+    frame = floor.frame()
+    alone_uv = CAMERA.ground_to_pixel([[1.25, 0.35]]).uv_px[0]
+
+    def ungrouped(mode: str) -> tuple[int, list[Blob]]:
+        result = detect(frame, load_config(overrides={"detector.mode": mode}))
+        blobs = [r.blob for r in result.rejected_blobs if r.reason is BlobRejection.UNGROUPED]
+        assert any(math.dist(b.centroid_px, alone_uv) < 3.0 for b in blobs), mode
+        return len(result.patterns), blobs
+
+    patterns, blobs = ungrouped("floorpilot")
+    assert patterns == 1  # the path, whose circles are not reported
+    assert len(blobs) == 1
+    assert blobs[0].area_px > 500  # the whole circle, measured
+    patterns, blobs = ungrouped("paper")  # its size test (R, in pixels) turns the path down
+    assert (patterns, len(blobs)) == (0, 3)

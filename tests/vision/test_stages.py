@@ -784,4 +784,4 @@ def test_a_blob_above_the_horizon_is_off_the_floor():
     result = _detect_paper(frame, paper, level)
     reasons = {r.blob.centroid_px[1] < horizon_v: r.reason for r in result.rejected_blobs}
     assert reasons.get(True) is BlobRejection.OFF_FLOOR
-    assert False not in reasons  # the one below the horizon is not rejected
+    assert reasons.get(False) is BlobRejection.UNGROUPED  # below it: a circle, of no pattern

@@ -193,7 +193,8 @@ def test_a_far_thin_pair_is_judged_for_paper_as_a_grouping():
     assert max(c.axes_px[1] for c in found.patterns[0].circles) < 6
     bare = detect(scene(paper=False), CFG)
     assert bare.patterns == ()
-    assert bare.rejected_blobs == ()
+    # too thin to be dropped alone for no paper: both are circles, of no pattern
+    assert [r.reason for r in bare.rejected_blobs] == [BlobRejection.UNGROUPED] * 2
     assert [g.reason for g in bare.rejected_groups] == [GroupRejection.NO_PAPER]
 
 
@@ -276,8 +277,8 @@ def test_a_triple_with_a_circle_off_the_sheet_is_no_home(small_m):
     assert math.dist(small.ground_m, (small_m, 0.0)) < 0.05  # the pattern's own small circle
     if small_m < 2:
         assert [r.reason for r in found.rejected_blobs] == [BlobRejection.NO_PAPER] * 2
-    else:
-        assert found.rejected_blobs == ()
+    else:  # too thin to be dropped alone: circles, but off the path's sheet
+        assert [r.reason for r in found.rejected_blobs] == [BlobRejection.UNGROUPED] * 2
         assert GroupRejection.OFF_SHEET in {r.reason for r in found.rejected_groups}
     unjudged = CFG.model_copy(
         update={"detector": CFG.detector.model_copy(update={"paper_min": 0.0})}

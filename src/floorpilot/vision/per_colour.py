@@ -51,7 +51,7 @@ from floorpilot.vision.verify import (
     ring_paper_shares,
 )
 
-__all__ = ["colour_groupings"]
+__all__ = ["colour_groupings", "ungrouped"]
 
 Image = NDArray[Any]
 
@@ -95,7 +95,15 @@ def colour_groupings(
     g, unfilled = _cut_filled(g, known, camera, config.patterns.large_diameter_m / 2, frame)
     rg += unfilled
     rg += unprinted
-    return g, rejected, rg
+    return g, rejected + ungrouped(rings, g), rg
+
+
+def ungrouped(rings: Sequence[Ring], groupings: Sequence[Grouping]) -> list[RejectedBlob]:
+    """The rings of no grouping in `groupings`, rejected as `ungrouped`: a lone far large
+    circle whose small one the partner search did not find, a circle of a grouping the
+    checks turned down, a floor's disc of the colour."""
+    used = {id(r.blob) for g in groupings for r in g.rings}
+    return [RejectedBlob(r.blob, BlobRejection.UNGROUPED) for r in rings if id(r.blob) not in used]
 
 
 def _rings(

@@ -37,7 +37,7 @@ from floorpilot.vision.coarse import (
 from floorpilot.vision.ellipses import eq17_residual
 from floorpilot.vision.group import Grouping, Ring, group_paper
 from floorpilot.vision.measure import measure_grouping
-from floorpilot.vision.per_colour import colour_groupings
+from floorpilot.vision.per_colour import colour_groupings, ungrouped
 from floorpilot.vision.result import (
     BlobRejection,
     FrameIssue,
@@ -273,5 +273,6 @@ def _detect_paper(frame: Image, config: Config, camera: CameraModel) -> FrameRes
             rings.append(Ring(c.blob, (float(gx), float(gy)), 0.0, None, 1.0))
         g, rg = group_paper(rings, det, (w, h))
         groupings += g
+        rejected += ungrouped(rings, g)
         rejected_groups += rg
     return _result((w, h), "paper", groupings, rejected, rejected_groups, thr)

@@ -55,6 +55,7 @@ class BlobRejection(StrEnum):
     WRONG_SIZE = "wrong_size"  # its floor radius matches neither circle size
     CUT_BY_EDGE = "cut_by_edge"  # too little of it inside the image to measure
     NO_PAPER = "no_paper"  # no pixel round it looks like the paper patterns are printed on
+    UNGROUPED = "ungrouped"  # a circle, but of no pattern found (no partner one spacing away)
 
 
 class GroupRejection(StrEnum):
