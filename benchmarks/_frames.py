@@ -420,6 +420,7 @@ def machine_line() -> str:
 DOC_SECTIONS = (
     "detect_speed",
     "detect_accuracy",
+    "detect_accuracy_seeds",
     "detect_accuracy_1920x1080",
     "detect_memory",
 )

@@ -53,6 +53,7 @@ import cv2
 import numpy as np
 from _frames import (
     DOC_SECTIONS,
+    FrameSet,
     FrameSpec,
     camera_for,
     command_line,
@@ -411,34 +412,31 @@ def pooled(
     return out
 
 
-def goals(
-    cells: dict[tuple[str, str, str], Cell], floors: list[str], lights: list[str]
-) -> list[tuple[str, str, bool]]:
+@dataclass(frozen=True)
+class Goal:
+    """One accuracy goal of floorpilot mode, as measured: `light` for a recall or precision
+    goal (`metric`), None for a median error."""
+
+    name: str
+    value: float
+    unit: str
+    met: bool
+    metric: str
+    light: str | None = None
+
+
+def goal_figures(cells: dict[tuple[str, str, str], Cell], lights: list[str]) -> list[Goal]:
+    """Every goal of floorpilot mode, measured on `cells` (all floors pooled)."""
     out = []
     for lc in lights:
         total = pooled(cells, "floorpilot", light=lc)
-        per = ", ".join(
-            f"{fl} {fmt(pooled(cells, 'floorpilot', lc, fl).recall, 1)}" for fl in floors
-        )
         goal = RECALL_GOALS[lc]
-        out.append(
-            (
-                f"recall, {lc}: ≥ {goal:g} %",
-                f"{fmt(total.recall, 2)} % ({per})",  # two places: 98.96 is not 99
-                total.recall >= goal,
-            )
-        )
+        name = f"recall, {lc}: ≥ {goal:g} %"
+        out.append(Goal(name, total.recall, "%", total.recall >= goal, "recall", lc))
         if lc in BRIGHT_CLASSES:
-            per = ", ".join(
-                f"{fl} {fmt(pooled(cells, 'floorpilot', lc, fl).precision, 1)}" for fl in floors
-            )
-            out.append(
-                (
-                    f"precision, {lc}: ≥ {PRECISION_GOAL:g} %",
-                    f"{fmt(total.precision, 2)} % ({per})",
-                    total.precision >= PRECISION_GOAL,
-                )
-            )
+            name = f"precision, {lc}: ≥ {PRECISION_GOAL:g} %"
+            ok = total.precision >= PRECISION_GOAL
+            out.append(Goal(name, total.precision, "%", ok, "precision", lc))
     allc = pooled(cells, "floorpilot")
     for name, values, unit in (
         ("D_L", allc.d_l, "%"),
@@ -446,13 +444,25 @@ def goals(
         ("θ_R", allc.theta_r, "°"),
     ):
         m = median(values)
-        out.append(
-            (
-                f"median {name} error: ≤ {ERROR_GOALS[name]:g} {unit}",
-                f"{fmt(m)} {unit}",
-                m <= ERROR_GOALS[name],
+        label = f"median {name} error: ≤ {ERROR_GOALS[name]:g} {unit}"
+        out.append(Goal(label, m, unit, m <= ERROR_GOALS[name], name))
+    return out
+
+
+def goals(
+    cells: dict[tuple[str, str, str], Cell], floors: list[str], lights: list[str]
+) -> list[tuple[str, str, bool]]:
+    """(goal, measured, met) of every goal; a recall or precision per floor too."""
+    out = []
+    for g in goal_figures(cells, lights):
+        text = f"{fmt(g.value, 2)} {g.unit}"  # two places: 98.96 is not 99
+        if g.light is not None:
+            per = ", ".join(
+                f"{fl} {fmt(getattr(pooled(cells, 'floorpilot', g.light, fl), g.metric), 1)}"
+                for fl in floors
             )
-        )
+            text += f" ({per})"
+        out.append((g.name, text, g.met))
     return out
 
 
@@ -605,8 +615,8 @@ def markdown(
         "",
         "Where floorpilot mode misses (expected patterns, by true range), what became of the "
         "circles of patterns it did not find at all (from `FrameResult.rejected_blobs` / "
-        "`rejected_groups`: a rejected grouping or blob and its reason, a circle used in "
-        "another pattern, or *not reported*: a circle kept without a partner, or never "
+        "`rejected_groups`: a rejected grouping or blob and its reason, `ungrouped` for a "
+        "circle of no pattern, a circle used in another pattern, or *not reported*: never "
         "segmented), and what its false positives are (most common "
         "first; *partial* / *too small*: a real pattern that was not expected):",
         "",
@@ -618,10 +628,142 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
+Cells = dict[tuple[str, str, str], Cell]
+
+
+def measure(
+    spec: FrameSpec,
+    modes: tuple[str, ...],
+    progress: Progress,
+    dump: Path | None = None,
+    dump_max: int = 4,
+) -> tuple[Cells, FrameSet]:
+    """Every frame of `spec` through each of `modes`, scored per cell; with `dump`, up to
+    `dump_max` annotated failure PNGs of floorpilot mode per cell there."""
+    size_px = spec.size_px
+    cells = {(lc, fl, m): Cell() for lc in spec.lights for fl in spec.floors for m in modes}
+    dumped: Counter[tuple[str, str]] = Counter()
+    if dump is not None:
+        dump.mkdir(parents=True, exist_ok=True)
+    min_area_px = expected_min_area_px(size_px)
+    frames = load_frames(spec, progress=progress, quiet=True)
+    task = progress.add_task(f"detecting, seed {spec.seed}", total=len(frames))
+    for f, image in frames.images():
+        expected, other = classify_truth(f, min_area_px, size_px)
+        camera = camera_for(pan_deg_of(f), size_px)
+        for mode in modes:
+            result = floorpilot.detect(image, detector_config(mode, pan_deg_of(f), size_px))
+            outcome = evaluate(result, expected, other, camera)
+            cells[(f.light, f.floor, mode)].add(outcome.cell)
+            bad = outcome.missed or outcome.false
+            key = (f.light, f.floor)
+            if mode == "floorpilot" and bad and dump and dumped[key] < dump_max:
+                dumped[key] += 1
+                name = f"{f.light}-{f.floor}-{f.index:05d}.png"
+                cv2.imwrite(
+                    str(dump / name), draw_failure(image, f, expected, other, outcome, result)
+                )
+        progress.advance(task)
+    return cells, frames
+
+
+def merged(runs: list[Cells]) -> Cells:
+    """The cells of several runs pooled, cell by cell."""
+    out: Cells = {}
+    for cells in runs:
+        for key, c in cells.items():
+            out.setdefault(key, Cell()).add(c)
+    return out
+
+
+def seeds_table(per_seed: dict[int, Cells], lights: list[str]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows: each goal measured on each seed's frames and on all of them pooled,
+    a missed one marked."""
+    columns = [*(str(s) for s in per_seed), "pooled"]
+    figures = [
+        goal_figures(c, lights) for c in [*per_seed.values(), merged(list(per_seed.values()))]
+    ]
+    rows = []
+    for k, g in enumerate(figures[0]):
+        cells = []
+        for fig in figures:
+            text = fmt(fig[k].value, 2)
+            cells.append(text if fig[k].met else f"**{text}**")
+        rows.append([g.name, *cells])
+    return ["goal", *columns], rows
+
+
+def seeds_markdown(
+    per_seed: dict[int, Cells],
+    lights: list[str],
+    per_cell: int,
+    argv: list[str],
+    wall_s: float,
+    version: str,
+) -> str:
+    head, rows = seeds_table(per_seed, lights)
+    pooled_all = merged(list(per_seed.values()))
+    missed = sum(not g.met for g in goal_figures(pooled_all, lights))
+    lines = [
+        "## Accuracy on other seeds",
+        "",
+        "```sh",
+        command_line("detect_accuracy.py", argv),
+        "```",
+        "",
+        "The goals of floorpilot mode measured on the scenes of several seeds "
+        f"({per_cell} frames per cell each, 640×480, made as for the table above; paper mode "
+        "not run), and on all of them pooled. Seed 2024's frames (the table above) are those "
+        "the detector is tuned on, and seeds 7 and 11 those its changes are checked on; any "
+        f"other seed's are held out. A goal missed is in bold: pooled, {missed} of {len(rows)} "
+        "goals are missed.",
+        "",
+        f"Machine: {machine_line()}; {version}. Run time {wall_s:.0f} s.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|---|" + "---:|" * (len(head) - 1),
+    ]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def main_seeds(seeds: list[int], args: argparse.Namespace, console: Console, version: str) -> None:
+    """`--seeds`: the goals on each seed's frames and pooled (floorpilot mode only)."""
+    t0 = time.perf_counter()
+    per_seed: dict[int, Cells] = {}
+    lights: list[str] = []
+    with Progress(console=console) as progress:
+        for seed in seeds:
+            spec = FrameSpec(frames_per_cell=args.frames, seed=seed)
+            lights = list(spec.lights)
+            per_seed[seed], _ = measure(spec, ("floorpilot",), progress)
+    wall = time.perf_counter() - t0
+    head, rows = seeds_table(per_seed, lights)
+    table = Table(title=f"floorpilot mode goals by seed, {args.frames} frames per cell, 640×480")
+    for h in head:
+        table.add_column(h, justify="left" if h == "goal" else "right")
+    for r in rows:
+        table.add_row(*(c.replace("**", "[red]", 1).replace("**", "[/red]", 1) for c in r))
+    console.print(table)
+    console.print(f"run time {wall:.0f} s")
+    if args.write_docs:
+        write_doc_section(
+            "detect_accuracy_seeds",
+            seeds_markdown(per_seed, lights, args.frames, sys.argv[1:], wall, version),
+        )
+        console.print("wrote docs/detection-benchmarks.md (detect_accuracy_seeds section)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100, help="frames per cell")
     parser.add_argument("--seed", type=int, default=2024)
+    parser.add_argument(
+        "--seeds",
+        default=None,
+        help="comma-separated seeds (e.g. 2024,7,11,13): each goal on each seed's frames and "
+        "pooled, floorpilot mode only, 640×480",
+    )
     parser.add_argument("--write-docs", action="store_true", help="refresh the docs section")
     parser.add_argument("--dump", type=Path, default=None, help="folder for failure PNGs")
     parser.add_argument("--dump-max", type=int, default=4, help="failure PNGs per cell")
@@ -634,6 +776,16 @@ def main() -> None:
     if width <= 0 or height <= 0:
         parser.error(f"--size: {args.size!r} must be positive")
     size_px = (width, height)
+    seeds = None
+    if args.seeds is not None:
+        if size_px != (640, 480) or args.dump is not None:
+            parser.error("--seeds: measured at 640x480 without --dump (run one --seed for those)")
+        try:
+            seeds = [int(v) for v in args.seeds.split(",")]
+        except ValueError:
+            parser.error(f"--seeds: {args.seeds!r} is not a comma-separated list of integers")
+        if len(set(seeds)) != len(seeds):
+            parser.error(f"--seeds: {args.seeds!r} repeats a seed")
     section = "detect_accuracy" + ("" if size_px == (640, 480) else f"_{width}x{height}")
     if args.write_docs and section not in DOC_SECTIONS:
         parser.error(f"--write-docs: the benchmarks page has no section for {args.size}")
@@ -641,34 +793,14 @@ def main() -> None:
     cv2.setNumThreads(1)
     version = detector_version()  # the sources imported now are the ones measured
     console.print(version)
+    if seeds is not None:
+        main_seeds(seeds, args, console, version)
+        return
     t0 = time.perf_counter()
     spec = FrameSpec(frames_per_cell=args.frames, seed=args.seed, size_px=size_px)
     lights, floors = list(spec.lights), list(spec.floors)
-    cells = {(lc, fl, m): Cell() for lc in lights for fl in floors for m in MODES}
-    dumped: Counter[tuple[str, str]] = Counter()
-    if args.dump is not None:
-        args.dump.mkdir(parents=True, exist_ok=True)
-    min_area_px = expected_min_area_px(size_px)
     with Progress(console=console) as progress:
-        frames = load_frames(spec, progress=progress, quiet=True)
-        task = progress.add_task("detecting", total=len(frames))
-        for f, image in frames.images():
-            expected, other = classify_truth(f, min_area_px, size_px)
-            camera = camera_for(pan_deg_of(f), size_px)
-            for mode in MODES:
-                result = floorpilot.detect(image, detector_config(mode, pan_deg_of(f), size_px))
-                outcome = evaluate(result, expected, other, camera)
-                cells[(f.light, f.floor, mode)].add(outcome.cell)
-                bad = outcome.missed or outcome.false
-                key = (f.light, f.floor)
-                if mode == "floorpilot" and bad and args.dump and dumped[key] < args.dump_max:
-                    dumped[key] += 1
-                    name = f"{f.light}-{f.floor}-{f.index:05d}.png"
-                    cv2.imwrite(
-                        str(args.dump / name),
-                        draw_failure(image, f, expected, other, outcome, result),
-                    )
-            progress.advance(task)
+        cells, frames = measure(spec, MODES, progress, args.dump, args.dump_max)
     wall = time.perf_counter() - t0
     kinds = sorted({f.floor_kind for f in frames.frames if f.floor == "harsh"})
     table = Table(title=f"detection accuracy, {args.frames} frames per cell, {width}×{height}")
