@@ -142,6 +142,29 @@ def test_a_grainy_frames_partner_is_sought_by_colour_too_where_a_small_circle_is
     assert find_partners(*args, grainy=True, within_m=3.0) == []  # beyond the range given
 
 
+def test_a_grainy_frames_range_for_partners_is_the_pairs_not_the_large_circles():
+    """`within_m` holds for the pair: a large circle beyond it is searched round when its
+    small one may lie within it (up to one spacing nearer), and that small circle is kept
+    only where it does (or the large one does)."""
+    rng = np.random.default_rng(2)
+    lr = CFG.patterns.large_diameter_m / 2
+    for small_x, kept in ((3.05, True), (3.55, False)):  # outbound, then inbound
+        frame = np.full((480, 640, 3), PAPER.astype(np.uint8), np.uint8)
+        _draw(frame, (3.3, 0.3), lr, GREEN)
+        _draw(frame, (small_x, 0.3), CFG.patterns.small_diameter_m / 2, GREEN)
+        grainy = np.clip(frame + rng.normal(0.0, 35.0, frame.shape), 0, 255).astype(np.uint8)
+        found = _found(frame, (3.3, 0.3), CircleSize.LARGE)
+        args = ([found], grainy, _thresholds(), CFG.patterns, CAMERA, 0.2)
+        assert len(find_partners(*args, grainy=True)) == 1  # found with no range given
+        near = math.hypot(small_x, 0.3) + 0.05  # the small circle within it, the large not
+        pairs = find_partners(*args, grainy=True, within_m=min(near, 3.25))
+        assert len(pairs) == kept
+        if kept:
+            assert math.dist(pairs[0][0].ground_m, (small_x, 0.3)) < 0.03
+        # a large circle more than a spacing beyond the range is not searched round
+        assert find_partners(*args, grainy=True, within_m=3.0) == []
+
+
 def test_the_places_one_spacing_away_on_ink_are_the_small_circles():
     """`partner._on_spacing_circle` (a grainy frame's partner search by place): of the
     places one spacing round a large circle, those whose pixel is ink; here the ink is the

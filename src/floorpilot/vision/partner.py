@@ -84,13 +84,20 @@ def find_partners(
     `_MAX_SEARCHES`) whose small circle shows one spacing away: in `thr`'s (lenient) mask
     (unless not `by_colour`), else among the pixels that mix the large ring's own ink with
     its paper (`mixture.mixture_mask`), where a far sliver's washed-out colour shows. The
-    mix is sought only for a large ring within `within_m`. In a `grainy` frame (high gain)
-    the colour mask too is searched only within `within_m` (where a small circle images to
+    mix is sought only within `within_m` (below). In a `grainy` frame (high gain) the
+    colour mask too is searched only within `within_m` (where a small circle images to
     T pixels or more): beyond it, its chroma speckle made "small circles" for lone floor
     motifs; within it, a true small circle whose colour the noise washed out under the
     full-resolution threshold still shows in the lenient mask, where chroma noise pushes
     its pixels off the mix's line (dark recall on three seeded accuracy sets +1.0 to +1.4
-    points, dim +0.3 on one, for two more false positives in all).
+    points, dim +0.3 on one, for two more false positives in all). *Within* is said of
+    the pair, not of its large ring alone: a large ring up to one spacing beyond
+    `within_m` is searched round, and the small circle it finds kept where one of the two
+    lies within it. An outbound path's small circle is the nearer: at full gain, paths
+    whose large circle lay up to 0.4 m beyond that range and whose small one imaged to
+    30-37 px (T = 30) went unsearched. Dark recall +0.5 to +0.8 points on seeds 2024, 7
+    and 11, +1.0 and +1.3 on held-out seeds 13 and 17, +0.3 on 19 (dim +0.5 and +0.3 on
+    seeds 7 and 17); false positives on the six sets 82 -> 80.
 
     Either way a partner must be ink like its large circle's (`_LEAST_REACH`, where the
     large circle's paper-to-ink line can be measured). A lenient mask also passes a dark
@@ -111,14 +118,15 @@ def find_partners(
         crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
         args = (crop, (u0, v0), large, frame, thr, camera, sp, spacing_tolerance, r_small)
         line = functools.cache(lambda large=large: ink_line(frame, large.blob))
-        within = math.hypot(*large.ground_m) <= within_m
+        range_m = math.hypot(*large.ground_m)
+        within = range_m - sp <= within_m
         small = None
         if by_colour and (within or not grainy):
             small = _partner(colour_ink(thr, large.blob.colour), *args, line, scan=grainy)
         if small is None and within and (pair_line := line()) is not None:
             mixed = functools.partial(mixture_mask, line=pair_line)
             small = _partner(mixed, *args, line, scan=grainy)
-        if small is not None:
+        if small is not None and (range_m <= within_m or math.hypot(*small.ground_m) <= within_m):
             found.append((small, large))
     return found
 
