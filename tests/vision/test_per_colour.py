@@ -141,3 +141,20 @@ def test_a_circle_of_no_pattern_is_reported_ungrouped():
     assert blobs[0].area_px > 500  # the whole circle, measured
     patterns, blobs = ungrouped("paper")  # its size test (R, in pixels) turns the path down
     assert (patterns, len(blobs)) == (0, 3)
+
+
+def test_a_partnered_pair_turned_down_says_why(monkeypatch):
+    """The grouping of a lone large ring and the small circle the partner search found is
+    judged like any other; turned down, it is reported with its reason."""
+    import floorpilot.vision.per_colour as per_colour
+    from floorpilot.vision.per_colour import _partnered
+    from floorpilot.vision.result import GroupRejection
+
+    large = _ring(3.3, CircleSize.LARGE)
+    for gap_m, kinds, reasons in ((0.25, ["path"], []), (0.34, [], [GroupRejection.SPACING])):
+        small = _ring(3.3 - gap_m, CircleSize.SMALL)
+        monkeypatch.setattr(per_colour, "find_partners", lambda *a, s=small, **k: [(s, large)])
+        frame = np.zeros((480, 640, 3), np.uint8)
+        found, turned_down = _partnered([large], [], frame, None, CFG, CAMERA, None)
+        assert [g.kind.value for g in found] == kinds
+        assert [r.reason for r in turned_down] == reasons

@@ -75,7 +75,11 @@ def colour_groupings(
     g, rg = group_metric(rings, config.patterns, config.detector, camera, paper_of)
     lone = _lone_large(rings, g, config, camera, grainy=thr.noisy)
     if lone:
-        g += _partnered(lone, g, frame, lenient(), config, camera, paper_of, grainy=thr.noisy)
+        partnered, turned_down = _partnered(
+            lone, g, frame, lenient(), config, camera, paper_of, grainy=thr.noisy
+        )
+        g += partnered
+        rg += turned_down
     known = [x for x in g if is_known_path(x, known_paths, config.patterns.spacing_m)]
     fresh = [x for x in g if not any(x is k for k in known)]
     if any(x.kind is PatternKind.PATH and not x.partial for x in fresh):
@@ -371,13 +375,13 @@ def _partnered(
     paper_of: PaperShares | None,
     *,
     grainy: bool = False,
-) -> list[Grouping]:
+) -> tuple[list[Grouping], list[RejectedGroup]]:
     """Patterns of lone large rings whose small circle segmentation missed
-    (`partner.find_partners`), grouped and judged like any rings: the two large circles of
-    a destination find the same small one, which is taken once (and a small circle that is
-    already part of a grouping not at all). In a `grainy` frame partners are sought only
-    where a small circle images to T pixels or more, and also by place on the spacing
-    circle (`find_partners`)."""
+    (`partner.find_partners`), grouped and judged like any rings, with the groupings of
+    them turned down: the two large circles of a destination find the same small one,
+    which is taken once (and a small circle that is already part of a grouping not at
+    all). In a `grainy` frame partners are sought only where a small circle images to T
+    pixels or more, and also by place on the spacing circle (`find_partners`)."""
     taken = [r.ground_m for g in groupings for r in g.rings]
     within_m = math.inf
     if grainy:  # not where a small circle images under T pixels
@@ -402,9 +406,11 @@ def _partnered(
             smalls.append(small)
         larges.append(large)
     if not smalls:
-        return []
-    found, _ = group_metric(smalls + larges, config.patterns, config.detector, camera, paper_of)
-    return [x for x in found if x.kind is not PatternKind.HOME]  # a home has one large
+        return [], []
+    found, rejected = group_metric(
+        smalls + larges, config.patterns, config.detector, camera, paper_of
+    )
+    return [x for x in found if x.kind is not PatternKind.HOME], rejected  # a home: one large
 
 
 def _paper_of(
