@@ -78,8 +78,10 @@ def test_direction_and_target():
 def test_json_schema():
     image, _ = golden("clean_full")
     d = detect(image, CFG, image="clean_full.jpg").to_dict()
-    assert set(d) == {"schema", "image", "width", "height", "time_ms", "mode", "patterns", "target"}
+    keys = {"schema", "image", "width", "height", "time_ms", "mode", "patterns", "target"}
+    assert set(d) == keys | {"issue"}
     assert d["schema"] == "floorpilot.detections/1"
+    assert d["issue"] is None
     assert (d["width"], d["height"], d["image"]) == (640, 480, "clean_full.jpg")
     p = d["patterns"][0]
     assert set(p) == {
@@ -159,6 +161,7 @@ def test_bad_frames_give_a_reason_not_an_exception(frame, issue):
     assert result.issue is issue
     assert result.patterns == ()
     assert result.to_dict()["patterns"] == []
+    assert result.to_dict()["issue"] == issue.value  # said in the JSON too
 
 
 @pytest.mark.parametrize("shape", [(32, 32, 3), (40, 3000, 3), (3000, 40, 3), (33, 47, 3)])

@@ -212,4 +212,6 @@ class FrameResult:
             "mode": self.mode,
             "patterns": [p.to_dict() for p in self.patterns],
             "target": None if colour is None else self.target(colour, travel),
+            # why the frame was not searched (`FrameIssue`), else null
+            "issue": None if self.issue is FrameIssue.NONE else self.issue.value,
         }
