@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import cv2
+import numpy as np
 from typer.testing import CliRunner
 
 from floorpilot.cli import app
@@ -81,3 +82,41 @@ def test_detect_searches_every_readable_image_and_says_which_were_not(tmp_path: 
         f"{empty}: no images (.bmp, .jpeg, .jpg, .png, .tif, .tiff, .webp) in this folder",
     ]
     assert runner.invoke(app, ["detect", str(good), "--json"]).exit_code == 0
+
+
+def _video(path: Path, frames: list[np.ndarray]) -> Path:
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 10, (640, 480))
+    for f in frames:
+        writer.write(f)
+    writer.release()
+    return path
+
+
+def test_a_live_overlay_is_the_latest_frame_unless_every_one_is_kept(tmp_path: Path):
+    good = cv2.imread(str(GOLDEN / "clean_full.jpg"))
+    dark = np.zeros_like(good)
+    video = _video(tmp_path / "v.mp4", [good, good, dark])
+    live = tmp_path / "live"
+    args = ["detect", "--camera", str(video), "--json", "--overlay", str(live)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    lines = [json.loads(line) for line in result.stdout.splitlines()]  # JSON alone
+    assert [d["issue"] for d in lines] == [None, None, "too_dark"]
+    assert "stream ended" in result.stderr
+    assert sorted(p.name for p in live.iterdir()) == ["live.jpg"]  # no frame files, no parts
+    shown = cv2.imread(str(live / "live.jpg"))
+    assert shown is not None
+    assert float(shown.mean()) < 10  # the dark frame, not the last good one
+    kept = tmp_path / "kept"
+    result = runner.invoke(app, [*args[:-1], str(kept), "--keep-frames"])
+    assert result.exit_code == 0, result.output
+    names = sorted(p.name for p in kept.iterdir())
+    assert names == ["frame000000.jpg", "frame000001.jpg", "frame000002.jpg", "live.jpg"]
+
+
+def test_an_overlay_folder_that_cannot_be_made_is_a_clear_error(tmp_path: Path):
+    taken = tmp_path / "file"
+    taken.write_text("not a folder")
+    result = runner.invoke(app, ["detect", str(GOLDEN / "clean_full.jpg"), "--overlay", str(taken)])
+    assert result.exit_code == 2
+    assert "--overlay" in result.stderr

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any
@@ -23,7 +24,7 @@ from floorpilot.cli.common import (
 from floorpilot.config import Config
 from floorpilot.geometry.measures import Travel
 from floorpilot.io import FrameStatus, SourceEvent, SourceSpecError, open_source
-from floorpilot.vision import FrameResult, detect
+from floorpilot.vision import FrameIssue, FrameResult, detect
 from floorpilot.vision.overlay import draw_overlay
 
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
@@ -95,17 +96,39 @@ def _emit(
     *,
     as_json: bool,
     overlay: Path | None,
-    stem: str,
+    names: tuple[str, ...],
     route: str | None,
     travel: Travel,
-) -> None:
+) -> str | None:
+    """Print the frame's result, and write its overlay as each of `names` in `overlay`;
+    why, when an overlay could not be written."""
     if as_json:
         typer.echo(json.dumps(result.to_dict(route, travel)))
     else:
         _report(result, route, travel)
-    if overlay is not None and frame is not None and result.issue.value == "none":
-        target = result.target(route, travel) if route else None
-        cv2.imwrite(str(overlay / f"{stem}.jpg"), draw_overlay(frame, result, cfg, target=target))
+    searched = result.issue is FrameIssue.NONE
+    # a dark or washed-out frame is still shown (no patterns on it): a live view must not
+    # freeze on the last good frame
+    shown = searched or result.issue in (FrameIssue.TOO_DARK, FrameIssue.TOO_BRIGHT)
+    if overlay is None or frame is None or not shown or not names:
+        return None
+    target = result.target(route, travel) if route and searched else None
+    ok, jpeg = cv2.imencode(".jpg", draw_overlay(frame, result, cfg, target=target))
+    try:
+        if not ok:
+            raise OSError("JPEG encoding failed")
+        for name in names:
+            _write_atomically(overlay / name, jpeg.tobytes())
+    except OSError as exc:
+        return f"--overlay: {overlay}: {exc}"
+    return None
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    """Replace `path` with `data` in one step: a viewer polling it never reads half a file."""
+    tmp = path.with_name(f".{path.name}.part")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
 
 
 def detect_command(
@@ -115,7 +138,17 @@ def detect_command(
     config: ConfigOpt = None,
     sets: SetOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="One JSON line per frame.")] = False,
-    overlay: Annotated[Path | None, typer.Option(help="Write annotated frames here.")] = None,
+    overlay: Annotated[
+        Path | None,
+        typer.Option(help="Write annotated frames here (with --camera: the latest as live.jpg)."),
+    ] = None,
+    keep_frames: Annotated[
+        bool,
+        typer.Option(
+            "--keep-frames",
+            help="With --camera and --overlay: keep every annotated frame as well.",
+        ),
+    ] = False,
     camera: Annotated[
         str | None,
         typer.Option(
@@ -134,13 +167,16 @@ def detect_command(
 ) -> None:
     """Find floor patterns and print what was found (a table, or JSON lines).
 
-    An argument that gives no readable image is said on stderr and the rest are searched;
-    the exit status is then 1."""
+    An argument that gives no readable image (or whose overlay cannot be written) is said
+    on stderr and the rest are searched; the exit status is then 1."""
     cfg = load_cli_config(config, sets)
     if route is not None and route not in cfg.patterns.colours:
         fail(f"--route: {route!r} is not configured; allowed: {', '.join(cfg.patterns.colours)}")
     if overlay is not None:
-        overlay.mkdir(parents=True, exist_ok=True)
+        try:
+            overlay.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:  # a file of that name, no permission, ...
+            fail(f"--overlay: {overlay}: {exc.strerror or exc}")
     if camera is not None:
         _live(
             camera,
@@ -148,6 +184,7 @@ def detect_command(
             frames=frames,
             as_json=as_json,
             overlay=overlay,
+            keep_frames=keep_frames,
             route=route,
             travel=travel,
             track=track,
@@ -155,27 +192,30 @@ def detect_command(
         return
     if not images:
         fail("give images or folders to search, or --camera SOURCE")
-    previous, unread = None, 0
+    previous, failed = None, 0
     for path in _images(images):
         frame = None if isinstance(path, str) else cv2.imread(str(path), cv2.IMREAD_COLOR)
         if isinstance(path, str) or frame is None:  # on stderr: stdout holds results alone
-            unread += 1
+            failed += 1
             why = path if isinstance(path, str) else f"{path}: not a readable image"
             err_console.print(why, markup=False, soft_wrap=True)
             continue
         result = detect(frame, cfg, previous=previous if track else None, image=path.name)
-        _emit(
+        unwritten = _emit(
             frame,
             result,
             cfg,
             as_json=as_json,
             overlay=overlay,
-            stem=path.stem,
+            names=(f"{path.stem}.jpg",),
             route=route,
             travel=travel,
         )
+        if unwritten is not None:
+            failed += 1
+            err_console.print(unwritten, markup=False, soft_wrap=True)
         previous = result
-    if unread:  # every other image was searched; the status says some could not be
+    if failed:  # every other image was searched; the status says some could not be
         raise typer.Exit(1)
 
 
@@ -186,16 +226,21 @@ def _live(
     frames: int,
     as_json: bool,
     overlay: Path | None,
+    keep_frames: bool,
     route: str | None,
     travel: Travel,
     track: bool,
 ) -> None:
-    """Detect on a live source; reconnects are reported once per change, the end stops."""
+    """Detect on a live source; reconnects are reported once per change, the end stops.
+    With `overlay`, the latest annotated frame is `live.jpg` there (replaced in one step),
+    and with `keep_frames` every one is kept too. Camera and overlay news goes to stderr,
+    so that standard output holds the results alone."""
     try:
         camera = open_source(source)
     except SourceSpecError as exc:
         fail(f"--camera: {exc}")
     previous, n, last_status = None, 0, None
+    last_unwritten: str | None = None
     try:
         with camera:
             while frames <= 0 or n < frames:
@@ -203,26 +248,30 @@ def _live(
                 if isinstance(got, SourceEvent):
                     if got.terminal:
                         if got.status is FrameStatus.ENDED:
-                            console.print("stream ended", markup=False)
+                            err_console.print("stream ended", markup=False)
                             break
                         fail(f"--camera: {got.detail or got.status.value}")
                     if got.status is not last_status:
-                        console.print(f"camera: {got.detail or got.status.value}", markup=False)
+                        err_console.print(f"camera: {got.detail or got.status.value}", markup=False)
                         last_status = got.status
                     continue
                 last_status = None
                 name = got.label or f"frame{got.index}"
                 result = detect(got.image, cfg, previous=previous if track else None, image=name)
-                _emit(
+                names = ("live.jpg",) + ((f"frame{got.index:06d}.jpg",) if keep_frames else ())
+                unwritten = _emit(
                     got.image,
                     result,
                     cfg,
                     as_json=as_json,
                     overlay=overlay,
-                    stem=f"frame{got.index:06d}",
+                    names=names,
                     route=route,
                     travel=travel,
                 )
+                if unwritten != last_unwritten:  # said once, not every frame
+                    err_console.print(unwritten or "--overlay: writing again", markup=False)
+                    last_unwritten = unwritten
                 previous, n = result, n + 1
     except KeyboardInterrupt:
         pass
