@@ -120,3 +120,13 @@ def test_an_overlay_folder_that_cannot_be_made_is_a_clear_error(tmp_path: Path):
     result = runner.invoke(app, ["detect", str(GOLDEN / "clean_full.jpg"), "--overlay", str(taken)])
     assert result.exit_code == 2
     assert "--overlay" in result.stderr
+
+
+def test_overlays_of_images_with_one_name_do_not_overwrite_each_other(tmp_path: Path):
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "view.jpg").write_bytes((GOLDEN / "clean_full.jpg").read_bytes())
+    out = tmp_path / "out"
+    args = ["detect", str(tmp_path / "a"), str(tmp_path / "b"), "--overlay", str(out)]
+    assert runner.invoke(app, args).exit_code == 0
+    assert sorted(p.name for p in out.iterdir()) == ["view-2.jpg", "view.jpg"]

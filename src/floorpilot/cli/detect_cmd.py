@@ -124,6 +124,16 @@ def _emit(
     return None
 
 
+def _unused(stem: str, used: set[str]) -> str:
+    """`stem`.jpg, or `stem`-2.jpg, -3, ... where an earlier image took it; noted in `used`."""
+    name, k = f"{stem}.jpg", 1
+    while name in used:
+        k += 1
+        name = f"{stem}-{k}.jpg"
+    used.add(name)
+    return name
+
+
 def _write_atomically(path: Path, data: bytes) -> None:
     """Replace `path` with `data` in one step: a viewer polling it never reads half a file."""
     tmp = path.with_name(f".{path.name}.part")
@@ -193,6 +203,7 @@ def detect_command(
     if not images:
         fail("give images or folders to search, or --camera SOURCE")
     previous, failed = None, 0
+    written: set[str] = set()  # overlay names used: x.png and x.jpg, or a/x and b/x, differ
     for path in _images(images):
         frame = None if isinstance(path, str) else cv2.imread(str(path), cv2.IMREAD_COLOR)
         if isinstance(path, str) or frame is None:  # on stderr: stdout holds results alone
@@ -207,7 +218,7 @@ def detect_command(
             cfg,
             as_json=as_json,
             overlay=overlay,
-            names=(f"{path.stem}.jpg",),
+            names=(_unused(path.stem, written),),
             route=route,
             travel=travel,
         )
