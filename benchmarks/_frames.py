@@ -63,6 +63,7 @@ __all__ = [
     "detector_version",
     "load_frames",
     "machine_line",
+    "md_row",
     "pan_deg_of",
     "write_doc_section",
 ]
@@ -448,6 +449,11 @@ def write_doc_section(name: str, markdown: str, path: Path = DOC_PATH) -> None:
         parts.append(f"<!-- BEGIN {s} -->\n{bodies[s]}<!-- END {s} -->\n")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(parts))
+
+
+def md_row(cells: Sequence[str]) -> str:
+    """One row of a markdown table."""
+    return "| " + " | ".join(cells) + " |"
 
 
 def command_line(script: str, argv: Sequence[str]) -> str:

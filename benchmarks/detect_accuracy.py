@@ -61,6 +61,7 @@ from _frames import (
     detector_version,
     load_frames,
     machine_line,
+    md_row,
     pan_deg_of,
     write_doc_section,
 )
@@ -600,14 +601,14 @@ def markdown(
         "",
         f"Machine: {machine_line()}; {version}. Run time {wall_s:.0f} s; {frames_note}.",
         "",
-        "| " + " | ".join(HEAD) + " |",
+        md_row(HEAD),
         "|---|---|---|" + "---:|" * (len(HEAD) - 3),
     ]
     for mode in MODES:
         for lc in lights:
             for fl in floors:
-                lines.append("| " + " | ".join(row(lc, fl, mode, cells[(lc, fl, mode)])) + " |")
-        lines.append("| " + " | ".join(row("all", "all", mode, pooled(cells, mode))) + " |")
+                lines.append(md_row(row(lc, fl, mode, cells[(lc, fl, mode)])))
+        lines.append(md_row(row("all", "all", mode, pooled(cells, mode))))
     lines += ["", "Goals (floorpilot mode):", "", "| goal | measured | |", "|---|---|---|"]
     for name, value, ok in goals(cells, floors, lights):
         lines.append(f"| {name} | {value} | {'met' if ok else '**missed**'} |")
@@ -624,7 +625,7 @@ def markdown(
         "|---|---|---|---|---|",
     ]
     for r in failure_rows(cells, lights, floors):
-        lines.append("| " + " | ".join(r) + " |")
+        lines.append(md_row(r))
     return "\n".join(lines) + "\n"
 
 
@@ -720,10 +721,10 @@ def seeds_markdown(
         "",
         f"Machine: {machine_line()}; {version}. Run time {wall_s:.0f} s.",
         "",
-        "| " + " | ".join(head) + " |",
+        md_row(head),
         "|---|" + "---:|" * (len(head) - 1),
     ]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    lines += [md_row(r) for r in rows]
     return "\n".join(lines) + "\n"
 
 

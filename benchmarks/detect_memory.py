@@ -27,6 +27,7 @@ from _frames import (
     detector_version,
     load_frames,
     machine_line,
+    md_row,
     pan_deg_of,
     write_doc_section,
 )
@@ -153,9 +154,9 @@ def main() -> None:
             "",
             f"Machine: {machine_line()}; {version}. Run time {wall:.0f} s; {frames.describe()}.",
             "",
-            "| " + " | ".join(head) + " |",
+            md_row(head),
             "|---|" + "---:|" * (len(head) - 1),
-            *("| " + " | ".join(r) + " |" for r in rows),
+            *(md_row(r) for r in rows),
         ]
         write_doc_section("detect_memory", "\n".join(lines) + "\n")
         console.print("wrote docs/detection-benchmarks.md (memory section)")

@@ -47,6 +47,7 @@ from _frames import (
     detector_version,
     load_frames,
     machine_line,
+    md_row,
     pan_deg_of,
     write_doc_section,
 )
@@ -297,12 +298,12 @@ def markdown(
         "",
         f"Machine: {machine_line()}; {version}. Run time {wall_s:.0f} s; {frames_note}.",
         "",
-        "| " + " | ".join(HEAD) + " |",
+        md_row(HEAD),
         "|---|---|---:|---:|---:|---:|---|",
     ]
     for size, t in results.items():
         for row in rows_for(size, t):
-            lines.append("| " + " | ".join(row) + " |")
+            lines.append(md_row(row))
     lines += ["", "| goal | measured | |", "|---|---:|---|"]
     for name, value, ok in goals(results):
         lines.append(f"| {name} | {value} | {'met' if ok else '**missed**'} |")
