@@ -130,3 +130,32 @@ def test_overlays_of_images_with_one_name_do_not_overwrite_each_other(tmp_path: 
     args = ["detect", str(tmp_path / "a"), str(tmp_path / "b"), "--overlay", str(out)]
     assert runner.invoke(app, args).exit_code == 0
     assert sorted(p.name for p in out.iterdir()) == ["view-2.jpg", "view.jpg"]
+
+
+def test_an_overlay_that_cannot_be_written_is_said_and_the_status_is_1(tmp_path, monkeypatch):
+    import floorpilot.cli.detect_cmd as detect_cmd
+
+    def full_disk(path: Path, data: bytes) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(detect_cmd, "_write_atomically", full_disk)
+    out = tmp_path / "out"
+    good = str(GOLDEN / "clean_full.jpg")
+    result = runner.invoke(app, ["detect", good, good, "--json", "--overlay", str(out)])
+    assert result.exit_code == 1
+    assert len(result.stdout.splitlines()) == 2  # both searched
+    assert result.stderr.count("No space left on device") == 2
+    frame = cv2.imread(good)
+    video = _video(tmp_path / "v.mp4", [frame] * 4)
+    args = ["detect", "--camera", str(video), "--json", "--overlay", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0  # a live run goes on
+    assert result.stderr.count("No space left on device") == 1  # said once, not per frame
+    assert str(out / "live.jpg") in result.stderr
+
+
+def test_keep_frames_asks_for_a_camera_and_an_overlay():
+    good = str(GOLDEN / "clean_full.jpg")
+    result = runner.invoke(app, ["detect", good, "--keep-frames"])
+    assert result.exit_code == 2
+    assert "--keep-frames" in result.stderr

@@ -10,7 +10,7 @@ from rich.console import Console
 
 from floorpilot.config import Config, ConfigError, load_config, parse_override
 
-__all__ = ["ConfigOpt", "SetOpt", "console", "fail", "load_cli_config"]
+__all__ = ["ConfigOpt", "SetOpt", "console", "err_console", "fail", "load_cli_config"]
 
 console = Console(highlight=False)
 err_console = Console(stderr=True, highlight=False)

@@ -34,7 +34,11 @@ def _images(paths: list[Path]) -> Iterator[Path | str]:
     """Each image to search, in order, or a line saying why an argument gives none."""
     for p in paths:
         if p.is_dir():
-            found = sorted(q for q in p.iterdir() if q.suffix.lower() in _IMAGE_SUFFIXES)
+            try:
+                found = sorted(q for q in p.iterdir() if q.suffix.lower() in _IMAGE_SUFFIXES)
+            except OSError as exc:  # no permission to list it, ...
+                yield f"{p}: {exc.strerror or exc}"
+                continue
             if not found:
                 yield f"{p}: no images ({', '.join(sorted(_IMAGE_SUFFIXES))}) in this folder"
             yield from found
@@ -46,7 +50,7 @@ def _images(paths: list[Path]) -> Iterator[Path | str]:
 
 def _report(result: FrameResult, route: str | None, travel: Travel) -> None:
     name = result.image or "frame"
-    if result.issue.value != "none":
+    if result.issue is not FrameIssue.NONE:
         console.print(f"{name}: no search ({result.issue.value})", markup=False)
         return
     target = result.target(route, travel) if route else None
@@ -107,20 +111,20 @@ def _emit(
     else:
         _report(result, route, travel)
     searched = result.issue is FrameIssue.NONE
-    # a dark or washed-out frame is still shown (no patterns on it): a live view must not
-    # freeze on the last good frame
+    # a dark or washed-out frame is still shown (no patterns on it, the status saying why):
+    # a live view must not freeze on the last good frame
     shown = searched or result.issue in (FrameIssue.TOO_DARK, FrameIssue.TOO_BRIGHT)
     if overlay is None or frame is None or not shown or not names:
         return None
     target = result.target(route, travel) if route and searched else None
     ok, jpeg = cv2.imencode(".jpg", draw_overlay(frame, result, cfg, target=target))
-    try:
-        if not ok:
-            raise OSError("JPEG encoding failed")
-        for name in names:
+    if not ok:
+        return f"--overlay: {overlay / names[0]}: JPEG encoding failed"
+    for name in names:
+        try:
             _write_atomically(overlay / name, jpeg.tobytes())
-    except OSError as exc:
-        return f"--overlay: {overlay}: {exc}"
+        except OSError as exc:
+            return f"--overlay: {overlay / name}: {exc.strerror or exc}"
     return None
 
 
@@ -137,8 +141,12 @@ def _unused(stem: str, used: set[str]) -> str:
 def _write_atomically(path: Path, data: bytes) -> None:
     """Replace `path` with `data` in one step: a viewer polling it never reads half a file."""
     tmp = path.with_name(f".{path.name}.part")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)  # no half-written part left behind
+        raise
 
 
 def detect_command(
@@ -180,6 +188,8 @@ def detect_command(
     An argument that gives no readable image (or whose overlay cannot be written) is said
     on stderr and the rest are searched; the exit status is then 1."""
     cfg = load_cli_config(config, sets)
+    if keep_frames and (camera is None or overlay is None):
+        fail("--keep-frames: keeps the frames of --camera written to --overlay; give both")
     if route is not None and route not in cfg.patterns.colours:
         fail(f"--route: {route!r} is not configured; allowed: {', '.join(cfg.patterns.colours)}")
     if overlay is not None:
@@ -263,7 +273,8 @@ def _live(
                             break
                         fail(f"--camera: {got.detail or got.status.value}")
                     if got.status is not last_status:
-                        err_console.print(f"camera: {got.detail or got.status.value}", markup=False)
+                        news = f"camera: {got.detail or got.status.value}"
+                        err_console.print(news, markup=False, soft_wrap=True)
                         last_status = got.status
                     continue
                 last_status = None
@@ -281,7 +292,8 @@ def _live(
                     travel=travel,
                 )
                 if unwritten != last_unwritten:  # said once, not every frame
-                    err_console.print(unwritten or "--overlay: writing again", markup=False)
+                    again = unwritten or "--overlay: writing again"
+                    err_console.print(again, markup=False, soft_wrap=True)
                     last_unwritten = unwritten
                 previous, n = result, n + 1
     except KeyboardInterrupt:
