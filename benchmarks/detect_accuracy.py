@@ -1,13 +1,15 @@
 """Detection accuracy: recall, precision and measurement errors per light class and floor.
 
     python benchmarks/detect_accuracy.py [--frames N] [--size WxH] [--write-docs] [--dump DIR]
+    python benchmarks/detect_accuracy.py --seeds 2024,7,11,13 [--write-docs]
 
 Cells: the five light classes × clean and harsh floors, N seeded frames each (default 100;
 `benchmarks/_frames.py`: the robot 0.5–2.5 m behind a random pattern, ±15° heading noise,
 pan 0 or ±20°), each frame run through floorpilot mode (default) and paper mode. `--size`
 renders the same scenes with a camera of that resolution (the same horizontal field of view,
 square pixels: a 16:9 camera sees a band of the 640×480 view); floorpilot mode searches
-frames taller than `detector.work_height_px` reduced to it.
+frames taller than `detector.work_height_px` reduced to it. `--seeds` runs floorpilot mode
+alone on each seed's 640×480 frames and tabulates every goal per seed and pooled.
 
 Ground truth (from the renderer, in the robot frame):
 
@@ -121,6 +123,9 @@ class Cell:
     def precision(self) -> float:
         counted = self.detections - self.neutral
         return 100.0 * self.correct / counted if counted else math.nan
+
+
+Cells = dict[tuple[str, str, str], Cell]  # (light, floor, mode) -> cell
 
 
 def small_area_px(p: PatternTruth, camera: Any) -> float:
@@ -401,7 +406,7 @@ def row(light: str, floor: str, mode: str, c: Cell) -> list[str]:
 
 
 def pooled(
-    cells: dict[tuple[str, str, str], Cell],
+    cells: Cells,
     mode: str,
     light: str | None = None,
     floor: str | None = None,
@@ -426,7 +431,7 @@ class Goal:
     light: str | None = None
 
 
-def goal_figures(cells: dict[tuple[str, str, str], Cell], lights: list[str]) -> list[Goal]:
+def goal_figures(cells: Cells, lights: list[str]) -> list[Goal]:
     """Every goal of floorpilot mode, measured on `cells` (all floors pooled)."""
     out = []
     for lc in lights:
@@ -450,9 +455,7 @@ def goal_figures(cells: dict[tuple[str, str, str], Cell], lights: list[str]) -> 
     return out
 
 
-def goals(
-    cells: dict[tuple[str, str, str], Cell], floors: list[str], lights: list[str]
-) -> list[tuple[str, str, bool]]:
+def goals(cells: Cells, floors: list[str], lights: list[str]) -> list[tuple[str, str, bool]]:
     """(goal, measured, met) of every goal; a recall or precision per floor too."""
     out = []
     for g in goal_figures(cells, lights):
@@ -534,7 +537,7 @@ def draw_failure(
 
 
 def failure_rows(
-    cells: dict[tuple[str, str, str], Cell],
+    cells: Cells,
     lights: list[str],
     floors: list[str],
     mode: str = "floorpilot",
@@ -552,7 +555,7 @@ def failure_rows(
 
 
 def markdown(
-    cells: dict[tuple[str, str, str], Cell],
+    cells: Cells,
     lights: list[str],
     floors: list[str],
     per_cell: int,
@@ -629,9 +632,6 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
-Cells = dict[tuple[str, str, str], Cell]
-
-
 def measure(
     spec: FrameSpec,
     modes: tuple[str, ...],
@@ -702,9 +702,9 @@ def seeds_markdown(
     wall_s: float,
     version: str,
 ) -> str:
+    """The docs section of `--seeds`: the goals by seed and pooled (`seeds_table`)."""
     head, rows = seeds_table(per_seed, lights)
-    pooled_all = merged(list(per_seed.values()))
-    missed = sum(not g.met for g in goal_figures(pooled_all, lights))
+    missed = sum(r[-1].startswith("**") for r in rows)  # in the pooled column
     lines = [
         "## Accuracy on other seeds",
         "",
@@ -758,7 +758,7 @@ def main_seeds(seeds: list[int], args: argparse.Namespace, console: Console, ver
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100, help="frames per cell")
-    parser.add_argument("--seed", type=int, default=2024)
+    parser.add_argument("--seed", type=int, default=None, help="the scenes' seed (2024)")
     parser.add_argument(
         "--seeds",
         default=None,
@@ -787,6 +787,8 @@ def main() -> None:
             parser.error(f"--seeds: {args.seeds!r} is not a comma-separated list of integers")
         if len(set(seeds)) != len(seeds):
             parser.error(f"--seeds: {args.seeds!r} repeats a seed")
+        if args.seed is not None:
+            parser.error("--seed and --seeds: give one")
     section = "detect_accuracy" + ("" if size_px == (640, 480) else f"_{width}x{height}")
     if args.write_docs and section not in DOC_SECTIONS:
         parser.error(f"--write-docs: the benchmarks page has no section for {args.size}")
@@ -798,7 +800,8 @@ def main() -> None:
         main_seeds(seeds, args, console, version)
         return
     t0 = time.perf_counter()
-    spec = FrameSpec(frames_per_cell=args.frames, seed=args.seed, size_px=size_px)
+    seed = 2024 if args.seed is None else args.seed
+    spec = FrameSpec(frames_per_cell=args.frames, seed=seed, size_px=size_px)
     lights, floors = list(spec.lights), list(spec.floors)
     with Progress(console=console) as progress:
         cells, frames = measure(spec, MODES, progress, args.dump, args.dump_max)

@@ -47,6 +47,9 @@ def test_goals_by_seed_pool_the_counts_and_mark_what_is_missed(accuracy):
     # 96 correct of 97 counted, then 196 of 197
     assert by_goal["precision, bright: ≥ 99.5 %"] == ["100.00", "**98.97**", "**99.49**"]
     assert by_goal["median D_L error: ≤ 1 %"] == ["0.10", "0.10", "0.10"]
+    text = accuracy.seeds_markdown(per_seed, lights, 1, ["--seeds", "1,2"], 1.0, "detector")
+    assert "pooled, 6 of 11 goals are missed" in text  # recall and precision in good light
+    assert "| recall, full: ≥ 99 % | 100.00 | **96.00** | **98.00** |" in text
 
 
 def test_the_script_scores_each_seed(tmp_path: Path):

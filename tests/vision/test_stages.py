@@ -782,6 +782,7 @@ def test_a_blob_above_the_horizon_is_off_the_floor():
     assert ring is BlobRejection.OFF_FLOOR
     paper = load_config(overrides={"detector.mode": "paper"})
     result = _detect_paper(frame, paper, level)
-    reasons = {r.blob.centroid_px[1] < horizon_v: r.reason for r in result.rejected_blobs}
-    assert reasons.get(True) is BlobRejection.OFF_FLOOR
-    assert reasons.get(False) is BlobRejection.UNGROUPED  # below it: a circle, of no pattern
+    above = [r.reason for r in result.rejected_blobs if r.blob.centroid_px[1] < horizon_v]
+    below = [r.reason for r in result.rejected_blobs if r.blob.centroid_px[1] >= horizon_v]
+    assert above == [BlobRejection.OFF_FLOOR]
+    assert below == [BlobRejection.UNGROUPED]  # a circle, of no pattern

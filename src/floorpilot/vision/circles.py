@@ -213,9 +213,11 @@ def rings_of(
         sized = [i for i, ok in zip(whole, plausible, strict=True) if ok]
         spread = ellipse_deviations_px([cands[i] for i in sized]).tolist()
         deviations = dict(zip(sized, spread, strict=True))
-        for i, ok, k in zip(whole, plausible, per_m.tolist(), strict=True):
+        scale = dict(zip(whole, per_m.tolist(), strict=True))  # pixels per metre at each
+        for i, ok in zip(whole, plausible, strict=True):
             if not ok:  # (a centroid above the horizon has no floor scale: NaN)
-                out[i] = BlobRejection.WRONG_SIZE if math.isfinite(k) else BlobRejection.OFF_FLOOR
+                off = not math.isfinite(scale[i])
+                out[i] = BlobRejection.OFF_FLOOR if off else BlobRejection.WRONG_SIZE
                 continue
             c = cands[i]
             # a dark frame's high gain roughens outlines: allow half as much again
@@ -229,7 +231,6 @@ def rings_of(
             overlaps.append(math.exp(-((deviation / allowed) ** 2) / 2))
         if shaped:
             centres, radii, residuals = floor_circles([cands[i].blob for i in shaped], camera)
-            scale = dict(zip(whole, per_m.tolist(), strict=True))
             for k, i in enumerate(shaped):
                 centre = (float(centres[k, 0]), float(centres[k, 1]))
                 faded = None

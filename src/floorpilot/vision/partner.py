@@ -91,13 +91,13 @@ def find_partners(
     full-resolution threshold still shows in the lenient mask, where chroma noise pushes
     its pixels off the mix's line (dark recall on three seeded accuracy sets +1.0 to +1.4
     points, dim +0.3 on one, for two more false positives in all). *Within* is said of
-    the pair, not of its large ring alone: a large ring up to one spacing beyond
-    `within_m` is searched round, and the small circle it finds kept where one of the two
-    lies within it. An outbound path's small circle is the nearer: at full gain, paths
-    whose large circle lay up to 0.4 m beyond that range and whose small one imaged to
-    30-37 px (T = 30) went unsearched. Dark recall +0.5 to +0.8 points on seeds 2024, 7
-    and 11, +1.0 and +1.3 on held-out seeds 13 and 17, +0.3 on 19 (dim +0.5 and +0.3 on
-    seeds 7 and 17); false positives on the six sets 82 -> 80.
+    the pair, not of its large ring alone: a large ring up to one spacing (and its
+    tolerance) beyond `within_m` is searched round, at places within it only, for a small
+    circle that lies within it. An outbound path's small circle is the nearer: at full
+    gain, paths whose large circle lay up to 0.4 m beyond that range and whose small one
+    imaged to 30-37 px (T = 30) went unsearched. Dark recall +0.5 to +1.5 points on seeds
+    2024, 7 and 11, +1.2 and +1.3 on held-out seeds 13 and 17, +0.6 on 19 (dim +0.5 and
+    +0.3 on seeds 7 and 17); false positives on the six sets 82 -> 80.
 
     Either way a partner must be ink like its large circle's (`_LEAST_REACH`, where the
     large circle's paper-to-ink line can be measured). A lenient mask also passes a dark
@@ -119,14 +119,16 @@ def find_partners(
         args = (crop, (u0, v0), large, frame, thr, camera, sp, spacing_tolerance, r_small)
         line = functools.cache(lambda large=large: ink_line(frame, large.blob))
         range_m = math.hypot(*large.ground_m)
-        within = range_m - sp <= within_m
+        within = range_m - sp * (1 + spacing_tolerance) <= within_m  # its partner may be
+        reach_m = math.inf if range_m <= within_m else within_m  # ... where the partner is
         small = None
         if by_colour and (within or not grainy):
-            small = _partner(colour_ink(thr, large.blob.colour), *args, line, scan=grainy)
+            ink = colour_ink(thr, large.blob.colour)
+            small = _partner(ink, *args, line, scan=grainy, within_m=reach_m)
         if small is None and within and (pair_line := line()) is not None:
             mixed = functools.partial(mixture_mask, line=pair_line)
-            small = _partner(mixed, *args, line, scan=grainy)
-        if small is not None and (range_m <= within_m or math.hypot(*small.ground_m) <= within_m):
+            small = _partner(mixed, *args, line, scan=grainy, within_m=reach_m)
+        if small is not None:
             found.append((small, large))
     return found
 
@@ -144,12 +146,14 @@ def _partner(
     r_small: float,
     like: Callable[[], InkLine | None] | None = None,
     scan: bool = False,
+    within_m: float = math.inf,
 ) -> Ring | None:
     """The small circle of `large` among the ink (`ink_of`) of the window `crop` at
     `offset`: a piece one spacing away that `verify.third_circle` confirms, whole, and as
     inky as `like()` (the large circle's paper-to-ink line) asks, where given. With
     `scan`, where no piece's centre does, the places one spacing away that fall on ink
-    (`_on_spacing_circle`)."""
+    (`_on_spacing_circle`). Only places within `within_m` of the robot are checked, and
+    only a circle found within it is taken."""
     ink = ink_of(crop).astype(np.uint8)
     _erase(ink, large, offset)  # a small circle along the view touches it there
     n, _, stats, centroids = components(ink)
@@ -162,10 +166,11 @@ def _partner(
     places = [
         (float(ground.xy_m[k, 0]), float(ground.xy_m[k, 1]))
         for k in np.argsort(np.abs(d - spacing_m))
-        if near[k]
+        if near[k] and math.hypot(*ground.xy_m[k]) <= within_m
     ][:_MAX_CHECKS]
     if scan:
-        places += _on_spacing_circle(ink, offset, large, camera, spacing_m)
+        on_circle = _on_spacing_circle(ink, offset, large, camera, spacing_m)
+        places += [p for p in on_circle if math.hypot(*p) <= within_m]
     for centre in places:
         small = third_circle(
             frame,
@@ -179,7 +184,9 @@ def _partner(
             like,
             least_reach=_LEAST_REACH,
         )
-        if small is not None and not small.blob.touches_edge:  # found by place: whole
+        if small is None or small.blob.touches_edge:  # found by place: whole
+            continue
+        if math.hypot(*small.ground_m) <= within_m:
             return small
     return None
 

@@ -381,7 +381,8 @@ def _partnered(
     them turned down: the two large circles of a destination find the same small one,
     which is taken once (and a small circle that is already part of a grouping not at
     all). In a `grainy` frame partners are sought only where a small circle images to T
-    pixels or more, and also by place on the spacing circle (`find_partners`)."""
+    pixels or more (the pair within that range: `find_partners`), and also by place on
+    the spacing circle."""
     taken = [r.ground_m for g in groupings for r in g.rings]
     within_m = math.inf
     if grainy:  # not where a small circle images under T pixels

@@ -47,7 +47,7 @@ class FrameIssue(StrEnum):
 
 
 class BlobRejection(StrEnum):
-    """Why a segmented blob did not become a circle."""
+    """Why a segmented blob did not become a circle of a pattern found."""
 
     TOO_SMALL = "too_small"  # under the paper's T pixels
     NOT_ELLIPSE = "not_ellipse"  # fails the shape test (eq. 17 in paper mode)
@@ -55,7 +55,7 @@ class BlobRejection(StrEnum):
     WRONG_SIZE = "wrong_size"  # its floor radius matches neither circle size
     CUT_BY_EDGE = "cut_by_edge"  # too little of it inside the image to measure
     NO_PAPER = "no_paper"  # no pixel round it looks like the paper patterns are printed on
-    UNGROUPED = "ungrouped"  # a circle, but of no pattern found (no partner one spacing away)
+    UNGROUPED = "ungrouped"  # a circle, but of no pattern found (no partner, turned down)
 
 
 class GroupRejection(StrEnum):
