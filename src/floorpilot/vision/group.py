@@ -30,7 +30,13 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.coverage import circle_image, circle_image_bounds
 from floorpilot.geometry.measures import Travel
 from floorpilot.patterns.layout import CircleSize, PatternKind
-from floorpilot.vision.result import Blob, GroupRejection, RejectedGroup
+from floorpilot.vision.result import (
+    Blob,
+    BlobRejection,
+    GroupRejection,
+    RejectedBlob,
+    RejectedGroup,
+)
 
 __all__ = [
     "CIRCLE_SIZES",
@@ -42,6 +48,7 @@ __all__ = [
     "known_score",
     "least_score",
     "least_score_of",
+    "ungrouped",
 ]
 
 
@@ -448,3 +455,11 @@ def _select_paper(
         )
         take(Grouping(PatternKind.PATH, colour, (s, lg), direction, 1.0))
     return chosen, rejected
+
+
+def ungrouped(rings: Sequence[Ring], groupings: Sequence[Grouping]) -> list[RejectedBlob]:
+    """The rings of no grouping in `groupings`, rejected as `ungrouped` (either mode): a
+    lone far large circle whose small one the partner search did not find, a circle of a
+    grouping the checks turned down, a floor's disc of the colour."""
+    used = {id(r.blob) for g in groupings for r in g.rings}
+    return [RejectedBlob(r.blob, BlobRejection.UNGROUPED) for r in rings if id(r.blob) not in used]

@@ -33,7 +33,14 @@ from floorpilot.vision.blobs import (
     reopen,
 )
 from floorpilot.vision.circles import expected_width_px, reclosed, retested, rings_of
-from floorpilot.vision.group import Grouping, PaperShares, Ring, group_metric, images_to_m
+from floorpilot.vision.group import (
+    Grouping,
+    PaperShares,
+    Ring,
+    group_metric,
+    images_to_m,
+    ungrouped,
+)
 from floorpilot.vision.mixture import ink_line, remix
 from floorpilot.vision.partner import find_partners
 from floorpilot.vision.result import BlobRejection, GroupRejection, RejectedBlob, RejectedGroup
@@ -51,7 +58,7 @@ from floorpilot.vision.verify import (
     ring_paper_shares,
 )
 
-__all__ = ["colour_groupings", "ungrouped"]
+__all__ = ["colour_groupings"]
 
 Image = NDArray[Any]
 
@@ -100,14 +107,6 @@ def colour_groupings(
     rg += unfilled
     rg += unprinted
     return g, rejected + ungrouped(rings, g), rg
-
-
-def ungrouped(rings: Sequence[Ring], groupings: Sequence[Grouping]) -> list[RejectedBlob]:
-    """The rings of no grouping in `groupings`, rejected as `ungrouped`: a lone far large
-    circle whose small one the partner search did not find, a circle of a grouping the
-    checks turned down, a floor's disc of the colour."""
-    used = {id(r.blob) for g in groupings for r in g.rings}
-    return [RejectedBlob(r.blob, BlobRejection.UNGROUPED) for r in rings if id(r.blob) not in used]
 
 
 def _rings(

@@ -35,9 +35,9 @@ from floorpilot.vision.coarse import (
     size_prefilter,
 )
 from floorpilot.vision.ellipses import eq17_residual
-from floorpilot.vision.group import Grouping, Ring, group_paper
+from floorpilot.vision.group import Grouping, Ring, group_paper, ungrouped
 from floorpilot.vision.measure import measure_grouping
-from floorpilot.vision.per_colour import colour_groupings, ungrouped
+from floorpilot.vision.per_colour import colour_groupings
 from floorpilot.vision.result import (
     BlobRejection,
     FrameIssue,
