@@ -50,6 +50,7 @@ from floorpilot.vision.segment import (
     is_noisy,
     label_image,
     paper_thresholds,
+    pixels_to_hsv,
     to_hsv,
 )
 from floorpilot.vision.split import _percentiles, split_merged, split_rows
@@ -153,6 +154,45 @@ def test_components_match_plain_int32_labelling(h, w, density, seed):
     assert np.array_equal(labels.astype(np.int32), want)
     assert np.array_equal(stats, want_stats)
     assert np.allclose(centroids[1:], want_centroids[1:])
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 40),
+    st.integers(1, 130),
+    st.integers(0, 50),
+    st.integers(0, 40),
+    st.integers(0, 2**32 - 1),
+)
+def test_hsv_of_any_crop_is_opencvs_hsv_of_the_whole_frame(h, w, top, left, seed):
+    """A crop of any width, narrow ones laid out as one row, gets exactly the HSV values
+    the whole frame gets there; so do pixels gathered from it."""
+    frame = np.random.default_rng(seed).integers(0, 256, (100, 180, 3), np.uint8)
+    want = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)[top : top + h, left : left + w]
+    crop = frame[top : top + h, left : left + w]
+    got = to_hsv(crop)
+    assert got.shape == crop.shape and got.dtype == np.uint8
+    assert np.array_equal(got, want)
+    assert np.array_equal(pixels_to_hsv(crop.reshape(-1, 3)), want.reshape(-1, 3))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(2, 60),
+    st.integers(2, 60),
+    st.floats(0.1, 0.9),
+    st.integers(0, 2**32 - 1),
+)
+def test_a_components_moments_are_its_binary_moments(h, w, density, seed):
+    """A component's 0/1 crop is measured with the moments OpenCV's binaryImage flag gives."""
+    mask = (np.random.default_rng(seed).random((h, w)) < density).astype(np.uint8)
+    mask[h // 2, w // 2] = 1
+    row = np.array([3, 4, w, h, int(mask.sum())], np.int32)
+    blob = measure_component(mask, row, "red", (10, 20), (640, 480)).blob
+    m = cv2.moments(mask * 255, binaryImage=True)
+    assert blob.area_px == pytest.approx(m["m00"])
+    assert blob.centroid_px == pytest.approx((m["m10"] / m["m00"] + 13, m["m01"] / m["m00"] + 24))
+    assert blob.bbox_px == (13, 24, 13 + w - 1, 24 + h - 1)
 
 
 def test_components_count_every_isolated_pixel_in_either_label_type():

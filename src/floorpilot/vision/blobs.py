@@ -117,8 +117,24 @@ class RimCut:
             return None
         above = cv2.compare(strength, cut, cv2.CMP_GE)  # type: ignore[call-overload]
         # 255 × (0 or 1): the cut within the component, in one pass
-        pieces = _pieces(np.multiply(above, comp), x, y, t_min_area_px)
-        return [(part, row) for part, row, _ in pieces] or None
+        return _cut_pieces(np.multiply(above, comp), x, y, t_min_area_px) or None
+
+
+def _cut_pieces(
+    mask: Image, x: int, y: int, t_min_area_px: int
+) -> list[tuple[Image, NDArray[np.int32]]]:
+    """`_pieces` of a rim cut, without centroids. Most cuts leave one piece: its box and
+    count are read off the mask, and the per-pixel statistics pass of labelling, most of
+    its time, is made only where the cut leaves several."""
+    count = cv2.countNonZero(mask)
+    if count < t_min_area_px:
+        return []
+    n, labels = _labels(mask)
+    if n != 2:
+        return [(part, row) for part, row, _ in _pieces(mask, x, y, t_min_area_px)]
+    bx, by, bw, bh = cv2.boundingRect(mask)
+    part = component_crop(labels, 1, bx, by, bw, bh)
+    return [(part, np.array([bx + x, by + y, bw, bh, count], np.int32))]
 
 
 def _pieces(
@@ -154,16 +170,27 @@ def component_crop(labels: Image, j: int, x: int, y: int, w: int, h: int) -> Ima
 _U16_BLOCKS = 65534
 
 
+def _label_type(mask: Image) -> tuple[int, int]:
+    """(label type, algorithm) for labelling `mask` (see `components`)."""
+    h, w = mask.shape[:2]
+    if ((h + 1) // 2) * ((w + 1) // 2) <= _U16_BLOCKS:
+        return cv2.CV_16U, cv2.CCL_SPAGHETTI
+    return cv2.CV_32S, cv2.CCL_BBDT
+
+
+def _labels(mask: Image) -> tuple[int, Image]:
+    """8-connected components of `mask` without their statistics: count and labels."""
+    ltype, algorithm = _label_type(mask)
+    n, labels = cv2.connectedComponentsWithAlgorithm(mask, 8, ltype, algorithm)
+    return int(n), labels
+
+
 def components(mask: Image) -> tuple[int, Image, NDArray[np.int32], NDArray[np.float64]]:
     """8-connected components of `mask`: count (background included), labels, stats rows
     and centroids. The labels are uint16 where the image cannot hold more components than
     that numbers, labelled by Spaghetti (Bolelli et al. 2019): the same labels as BBDT in
     int32, about a fifth faster here on the half-resolution masks (fewer bytes written)."""
-    h, w = mask.shape[:2]
-    if ((h + 1) // 2) * ((w + 1) // 2) <= _U16_BLOCKS:
-        ltype, algorithm = cv2.CV_16U, cv2.CCL_SPAGHETTI
-    else:
-        ltype, algorithm = cv2.CV_32S, cv2.CCL_BBDT
+    ltype, algorithm = _label_type(mask)
     n, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
         mask, 8, ltype, algorithm
     )
@@ -177,12 +204,14 @@ def measure_component(
     offset: tuple[int, int],
     size: tuple[int, int],
 ) -> BlobCandidate:
-    """Moments and ellipse of one component given as a 0/1 crop (its contour on demand)."""
+    """Moments and ellipse of one component given as a 0/1 crop (its contour on demand).
+    The crop's own 0/1 values are its weights: OpenCV's `binaryImage` flag, which gives the
+    same moments of such a crop, costs two to four times as long."""
     x, y, w, h = stats_row[:4].tolist()
     ou, ov = offset
     bbox = (x + ou, y + ov, x + ou + w - 1, y + ov + h - 1)
     edge = touches_border(bbox, size)
-    m = cv2.moments(comp, binaryImage=True)
+    m = cv2.moments(comp, binaryImage=False)  # its 0/1 values weigh as binaryImage would
     (cu, cv), axes, angle = moment_ellipse(m)
     blob = Blob(colour, float(m["m00"]), (cu + x + ou, cv + y + ov), bbox, axes, angle, edge)
     return BlobCandidate(blob, comp)

@@ -189,8 +189,12 @@ class _Look:
     ranges: list[HsvRange] | None
     config: Config
     size_px: tuple[int, int]
-    # each window's HSV and components (`_segment`), segmented once for all its circles
-    segmented: dict[Box, tuple[Image, Image, NDArray[np.int32], NDArray[np.float64]]] = field(
+    # each window's HSV and closed mask (`_segment`), segmented once for all its circles
+    segmented: dict[Box, tuple[Image, Image]] = field(
+        default_factory=dict, compare=False, repr=False
+    )
+    # each window's components (labels, stats, centroids), labelled only where asked for
+    labelled: dict[Box, tuple[Image, NDArray[np.int32], NDArray[np.float64]]] = field(
         default_factory=dict, compare=False, repr=False
     )
 
@@ -250,20 +254,19 @@ class _Look:
             return None  # a circle said to lie outside the image: nothing to look at
         if window not in self.segmented:
             self.segmented[window] = self._segment(window, colour)
-        hsv, labels, stats, centroids = self.segmented[window]
-        j = _component_at(at_px, labels, stats, centroids, (u0, v0), det.t_min_area_px)
-        if j is None:
+        hsv, mask = self.segmented[window]
+        found = self._component(window, mask, at_px)
+        if found is None:
             return None
-        x, y, bw, bh = stats[j, :4].tolist()
-        comp = component_crop(labels, j, x, y, bw, bh)
-        row = stats[j]
+        comp, row = found
+        x, y = int(row[0]), int(row[1])
         if det.rim_level > 0:  # the rim cut parts a circle from floor of its colour joining it
             rim = RimCut(hsv[..., 1], hsv[..., 2], thr.dark_bits, thr.strengths, det.rim_level)
             pieces = rim.parts(comp, x, y, thr.names.index(colour), det.t_min_area_px)
             if pieces:  # the piece nearest where the circle was
                 comp, row = min(pieces, key=lambda q: _offset_px(q[1], (u0, v0), at_px))
         x, y, bw, bh = row[:4].tolist()
-        rh, rw = labels.shape
+        rh, rw = mask.shape
         if (
             (x == 0 and u0 > 0)
             or (y == 0 and v0 > 0)
@@ -273,11 +276,34 @@ class _Look:
             return None
         return measure_component(comp, row, colour, (u0, v0), self.size_px)
 
-    def _segment(
-        self, window: Box, colour: str
-    ) -> tuple[Image, Image, NDArray[np.int32], NDArray[np.float64]]:
-        """The window's HSV and its components of `colour`, closed: labels, stats and
-        centroids."""
+    def _component(
+        self, window: Box, mask: Image, at_px: tuple[float, float]
+    ) -> tuple[Image, NDArray[np.int32]] | None:
+        """The component of `window`'s closed `mask` under or nearest `at_px`
+        (`_component_at`): its 0/1 crop and stats row. The one under it is flood-filled from
+        there, a fifth to a third of labelling the whole window; the window is labelled
+        only where no component of T pixels lies under it."""
+        t_px = self.config.detector.t_min_area_px
+        u, v = round(at_px[0]) - window[0], round(at_px[1]) - window[1]
+        h, w = mask.shape
+        if 0 <= v < h and 0 <= u < w and mask[v, u]:
+            fill = np.zeros((h + 2, w + 2), np.uint8)
+            flags = 8 | cv2.FLOODFILL_MASK_ONLY | (1 << 8)  # 8-connected, 1 in `fill`
+            area, _, _, (x, y, bw, bh) = cv2.floodFill(mask, fill, (u, v), 0, 0, 0, flags)
+            if area >= t_px:
+                crop = np.ascontiguousarray(fill[1 + y : 1 + y + bh, 1 + x : 1 + x + bw])
+                return crop, np.array([x, y, bw, bh, area], np.int32)
+        if window not in self.labelled:
+            self.labelled[window] = components(mask)[1:]
+        labels, stats, centroids = self.labelled[window]
+        j = _component_at(at_px, labels, stats, centroids, window[:2], t_px)
+        if j is None:
+            return None
+        x, y, bw, bh = stats[j, :4].tolist()
+        return component_crop(labels, j, x, y, bw, bh), stats[j]
+
+    def _segment(self, window: Box, colour: str) -> tuple[Image, Image]:
+        """The window's HSV and its mask of `colour`, closed."""
         u0, v0, u1, v1 = window
         hsv = to_hsv(self.frame[v0 : v1 + 1, u0 : u1 + 1])
         if self.ranges is None:
@@ -287,8 +313,7 @@ class _Look:
         s_se = self.config.detector.s_se_px
         if s_se > 0:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((2 * s_se + 1,) * 2, np.uint8))
-        _, labels, stats, centroids = components(mask)
-        return hsv, labels, stats, centroids
+        return hsv, mask
 
 
 def _shared(windows: list[Box]) -> list[Box]:

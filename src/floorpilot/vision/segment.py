@@ -40,6 +40,7 @@ __all__ = [
     "is_noisy",
     "label_image",
     "paper_thresholds",
+    "pixels_to_hsv",
     "subsampled",
     "thresholds_from",
     "to_hsv",
@@ -132,9 +133,26 @@ def _grain(rows: Image) -> float:
     return histogram_quantile(cv2.calcHist([second], [0], None, [256], [0, 256]), 0.5)
 
 
+# OpenCV converts rows narrower than this many pixels without its vector code, about six
+# times slower per pixel (measured on a 40 × 50 crop: 24 µs against 6 µs laid out as one row)
+_VECTOR_ROW_PX = 64
+
+
 def to_hsv(bgr: Image) -> Image:
-    """Step 2 (i): OpenCV HSV (H 0–179, S and V 0–255)."""
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+    """Step 2 (i): OpenCV HSV (H 0–179, S and V 0–255). A crop narrower than OpenCV's
+    vector rows is converted laid out as one long row: the same pixels, the same values."""
+    h, w = bgr.shape[:2]
+    if w >= _VECTOR_ROW_PX or h * w < _VECTOR_ROW_PX:
+        return cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+    row = np.ascontiguousarray(bgr).reshape(1, h * w, 3)
+    hsv: Image = cv2.cvtColor(row, cv2.COLOR_BGR2HSV).reshape(h, w, 3)
+    return hsv
+
+
+def pixels_to_hsv(bgr: Image) -> Image:
+    """HSV (N, 3) of N BGR pixels (N, 3) uint8, converted as one row (see `to_hsv`)."""
+    hsv: Image = cv2.cvtColor(np.ascontiguousarray(bgr).reshape(1, -1, 3), cv2.COLOR_BGR2HSV)
+    return hsv.reshape(-1, 3)
 
 
 @functools.lru_cache(maxsize=64)

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorpilot.vision.blobs import BlobCandidate, components, measure_component
+from floorpilot.vision.segment import to_hsv
 
 __all__ = ["split_merged", "split_rows"]
 
@@ -115,7 +116,7 @@ def _crop_strength(cand: BlobCandidate, frame: Image, by_value: bool) -> tuple[I
     darkness (255 − V) for value-segmented colours."""
     u0, v0, u1, v1 = cand.blob.bbox_px
     crop = np.ascontiguousarray(frame[v0 : v1 + 1, u0 : u1 + 1])
-    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
+    hsv = to_hsv(crop)
     return crop, (255 - hsv[..., 2] if by_value else hsv[..., 1])
 
 
