@@ -171,7 +171,8 @@ def test_hsv_of_any_crop_is_opencvs_hsv_of_the_whole_frame(h, w, top, left, seed
     want = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)[top : top + h, left : left + w]
     crop = frame[top : top + h, left : left + w]
     got = to_hsv(crop)
-    assert got.shape == crop.shape and got.dtype == np.uint8
+    assert got.shape == crop.shape
+    assert got.dtype == np.uint8
     assert np.array_equal(got, want)
     assert np.array_equal(pixels_to_hsv(crop.reshape(-1, 3)), want.reshape(-1, 3))
 
