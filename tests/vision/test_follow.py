@@ -310,3 +310,37 @@ def test_shared_windows_hold_their_own_and_save_pixels(windows):
         assert all(o <= u for u, o in zip(used[2:], own[2:], strict=True))
     distinct = set(shared)
     assert sum(_area(w) for w in distinct) <= sum(_area(w) for w in set(windows))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.floats(0.02, 0.3),
+    st.integers(0, 79),
+    st.integers(0, 59),
+)
+def test_the_component_under_a_circle_is_the_labelled_one(seed, density, u, v):
+    """Flood-filled from the circle's last centroid, or found by labelling where no
+    component of T pixels lies under it: the crop and statistics of `_component_at`'s own
+    labelled component either way."""
+    from floorpilot.vision.blobs import component_crop, components
+    from floorpilot.vision.follow import _component_at, _Look
+
+    rng = np.random.default_rng(seed)
+    mask = cv2.dilate((rng.random((60, 80)) < density).astype(np.uint8) * 255, None)
+    window = (100, 50, 179, 109)
+    at = (window[0] + u + 0.3, window[1] + v - 0.2)
+    t_px = CFG.detector.t_min_area_px
+    _, labels, stats, centroids = components(mask)
+    j = _component_at(at, labels, stats, centroids, window[:2], t_px)
+    thr = thresholds_from(CFG.patterns.colours, [60] * len(colour_names), [120] * len(colour_names))
+    look = _Look(np.zeros((480, 640, 3), np.uint8), thr, None, CFG, (640, 480))
+    got = look._component(window, mask, at)
+    if j is None:
+        assert got is None
+        return
+    assert got is not None
+    crop, row = got
+    x, y, w, h = stats[j, :4].tolist()
+    assert row.tolist() == stats[j].tolist()
+    assert np.array_equal(crop, component_crop(labels, j, x, y, w, h))

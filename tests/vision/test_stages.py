@@ -196,6 +196,29 @@ def test_a_components_moments_are_its_binary_moments(h, w, density, seed):
     assert blob.bbox_px == (13, 24, 13 + w - 1, 24 + h - 1)
 
 
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(2, 50),
+    st.integers(2, 50),
+    st.floats(0.05, 0.6),
+    st.integers(0, 2**32 - 1),
+)
+def test_a_rim_cuts_pieces_are_its_labelled_components(h, w, density, seed):
+    """The rim cut's pieces (one bounded without labelling statistics, several labelled)
+    are the components of T pixels or more, as `_pieces` labels them."""
+    from floorpilot.vision.blobs import _cut_pieces, _pieces
+
+    mask = (np.random.default_rng(seed).random((h, w)) < density).astype(np.uint8) * 255
+    mask = cv2.dilate(mask, None) if density < 0.3 else mask
+    t_px = 6
+    got = _cut_pieces(mask, 7, 9, t_px)
+    want = _pieces(mask, 7, 9, t_px)
+    assert len(got) == len(want)
+    for (part, row), (want_part, want_row, _) in zip(got, want, strict=True):
+        assert row.tolist() == want_row.tolist()
+        assert np.array_equal(part, want_part)
+
+
 def test_components_count_every_isolated_pixel_in_either_label_type():
     """The most components an image can hold (one pixel in each 2 × 2 block): a
     half-resolution mask fits uint16 labels, a 1920 × 1080 one needs int32."""
