@@ -175,6 +175,7 @@ def test_hsv_of_any_crop_is_opencvs_hsv_of_the_whole_frame(h, w, top, left, seed
     assert got.dtype == np.uint8
     assert np.array_equal(got, want)
     assert np.array_equal(pixels_to_hsv(crop.reshape(-1, 3)), want.reshape(-1, 3))
+    assert pixels_to_hsv(np.zeros((0, 3), np.uint8)).shape == (0, 3)
 
 
 @settings(max_examples=40, deadline=None)

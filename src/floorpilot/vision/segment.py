@@ -151,6 +151,8 @@ def to_hsv(bgr: Image) -> Image:
 
 def pixels_to_hsv(bgr: Image) -> Image:
     """HSV (N, 3) of N BGR pixels (N, 3) uint8, converted as one row (see `to_hsv`)."""
+    if len(bgr) == 0:
+        return np.zeros((0, 3), np.uint8)
     hsv: Image = cv2.cvtColor(np.ascontiguousarray(bgr).reshape(1, -1, 3), cv2.COLOR_BGR2HSV)
     return hsv.reshape(-1, 3)
 

@@ -31,7 +31,7 @@ from floorpilot.vision.blobs import moment_ellipse, touches_border
 from floorpilot.vision.group import Grouping, Ring, least_score_of
 from floorpilot.vision.mixture import InkLine, core_bgr, ink_line, mixture_mask
 from floorpilot.vision.result import Blob
-from floorpilot.vision.segment import Thresholds, label_image, to_hsv
+from floorpilot.vision.segment import Thresholds, label_image, pixels_to_hsv, to_hsv
 
 __all__ = [
     "blob_paper_shares",
@@ -134,7 +134,7 @@ def third_circle(
     line = like() if like is not None else None
     if line is not None and ink_reach(crop, part > 0, line) < least_reach:
         return None  # a tint of the floor, not ink like its pattern's
-    m = cv2.moments(part, binaryImage=True)
+    m = cv2.moments(part, binaryImage=False)  # 0/1: as binaryImage, and faster
     (cu, cv), axes, angle = moment_ellipse(m)
     ys, xs = np.nonzero(part)
     centroid = (cu + wu0, cv + wv0)
@@ -267,8 +267,8 @@ def ring_paper_shares(
     uv = np.where(np.isfinite(px.uv_px), px.uv_px, -1.0)
     ok = px.valid & (uv[:, 0] >= 0) & (uv[:, 1] >= 0) & (uv[:, 0] <= w - 1) & (uv[:, 1] <= h - 1)
     u, v = np.round(uv).astype(np.intp).T
-    hsv = cv2.cvtColor(np.ascontiguousarray(frame[v * ok, u * ok][:, None, :]), cv2.COLOR_BGR2HSV)
-    pale = (hsv[:, 0, 1] <= _PAPER_S_MAX) & (hsv[:, 0, 2] >= median_v)
+    hsv = pixels_to_hsv(frame[v * ok, u * ok])
+    pale = (hsv[:, 1] <= _PAPER_S_MAX) & (hsv[:, 2] >= median_v)
     shares: list[float | None] = []
     n = len(ring_pts)
     for k in range(len(rings)):
@@ -305,8 +305,8 @@ def blob_paper_shares(blobs: Sequence[Blob], frame: Image, median_v: float) -> l
         pixels = frame.reshape(-1, 3)[(v * w + u) * ok]
     else:  # a view into a larger image: not copied whole for a few samples
         pixels = frame[v * ok, u * ok]
-    hsv = cv2.cvtColor(np.ascontiguousarray(pixels[:, None, :]), cv2.COLOR_BGR2HSV)
-    pale = (hsv[:, 0, 1] <= _PAPER_S_MAX) & (hsv[:, 0, 2] >= median_v) & ok
+    hsv = pixels_to_hsv(pixels)
+    pale = (hsv[:, 1] <= _PAPER_S_MAX) & (hsv[:, 2] >= median_v) & ok
     n = len(_PAPER_SAMPLES)
     seen = ok.reshape(-1, n).sum(axis=1).tolist()
     counts = pale.reshape(-1, n).sum(axis=1).tolist()
