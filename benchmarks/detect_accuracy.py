@@ -1,7 +1,7 @@
 """Detection accuracy: recall, precision and measurement errors per light class and floor.
 
     python benchmarks/detect_accuracy.py [--frames N] [--size WxH] [--write-docs] [--dump DIR]
-    python benchmarks/detect_accuracy.py --seeds 2024,7,11,13 [--write-docs]
+    python benchmarks/detect_accuracy.py --seeds 2024,7,11,13,17,19 [--write-docs]
 
 Cells: the five light classes × clean and harsh floors, N seeded frames each (default 100;
 `benchmarks/_frames.py`: the robot 0.5–2.5 m behind a random pattern, ±15° heading noise,
@@ -762,7 +762,7 @@ def main() -> None:
     parser.add_argument(
         "--seeds",
         default=None,
-        help="comma-separated seeds (e.g. 2024,7,11,13): each goal on each seed's frames and "
+        help="comma-separated seeds (e.g. 2024,7,11,13,17,19): each goal on each seed's frames and "
         "pooled, floorpilot mode only, 640×480",
     )
     parser.add_argument("--write-docs", action="store_true", help="refresh the docs section")
