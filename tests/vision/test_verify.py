@@ -390,3 +390,20 @@ def test_blob_paper_shares_read_a_view_as_its_copy():
         "red", 900.0, (float(large[0]), float(large[1])), (0, 0, 1, 1), (90.0, 30.0), 0.0, False
     )
     assert blob_paper_shares([blob], view, 120.0) == blob_paper_shares([blob], on_paper, 120.0)
+
+
+@pytest.mark.parametrize(
+    ("centre", "radius_m"),
+    [((0.8, 0.1), 0.05), ((0.8, 0.1), 0.1), ((1.0, 0.3), 0.1), ((1.5, -0.2), 0.1)],
+)
+def test_a_third_circles_centre_is_perspective_correct(centre, radius_m):
+    """A circle found where it is expected is placed on the floor as every ring is: its rim
+    back-projected and fitted, not its centroid (which is not the image of its centre)
+    back-projected, which lands 3-11 mm off here."""
+    frame = np.full((480, 640, 3), 225, np.uint8)
+    _draw(frame, centre, radius_m, RED)
+    ring = third_circle(frame, _thresholds(), "red", centre, radius_m, CircleSize.SMALL, CAMERA)
+    assert ring is not None
+    by_centroid = CAMERA.pixel_to_ground([ring.blob.centroid_px]).xy_m[0]
+    assert math.dist(ring.ground_m, centre) < 2e-3
+    assert math.dist(ring.ground_m, centre) < math.dist(by_centroid, centre) / 3

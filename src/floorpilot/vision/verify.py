@@ -28,6 +28,7 @@ from floorpilot.geometry.camera import CameraModel
 from floorpilot.geometry.coverage import floor_rim_m
 from floorpilot.patterns.layout import CircleSize, PatternKind
 from floorpilot.vision.blobs import moment_ellipse, touches_border
+from floorpilot.vision.ellipses import floor_circles
 from floorpilot.vision.group import Grouping, Ring, least_score_of
 from floorpilot.vision.mixture import InkLine, core_bgr, ink_line, mixture_mask
 from floorpilot.vision.result import Blob
@@ -144,6 +145,9 @@ def third_circle(
     bbox = (int(xs.min() + wu0), int(ys.min() + wv0), int(xs.max() + wu0), int(ys.max() + wv0))
     blob = Blob(colour, float(m["m00"]), centroid, bbox, axes, angle, touches_border(bbox, (w, h)))
     gx, gy = (float(v) for v in ground.xy_m[0])
+    centres, _, _ = floor_circles([blob], camera)  # perspective-correct, as every ring's
+    if np.all(np.isfinite(centres[0])):
+        gx, gy = float(centres[0, 0]), float(centres[0, 1])
     return Ring(blob, (gx, gy), radius_m, size, filled / area)
 
 
