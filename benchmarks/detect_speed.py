@@ -294,7 +294,10 @@ def markdown(
         "Tracking: `previous=` the scene's previous result, timed on every frame but the "
         "scene's first; its median includes frames that fell back to a full search. "
         "ArUco/ours = ArUco median ms ÷ ours (> 1: floorpilot faster); found/frame = mean "
-        "patterns (ArUco: markers) found per frame.",
+        "patterns (ArUco: markers) found per frame. On the shared host these figures come "
+        "from, absolute times differ from run to run by up to 1.7× with the host's load "
+        "(ArUco's median on the same 640×480 frames from 1.6 to 2.8 ms); the ratios, every "
+        "detector timed on each frame in turn, by a few per cent: compare ratios across runs.",
         "",
         f"Machine: {machine_line()}; {version}. Run time {wall_s:.0f} s; {frames_note}.",
         "",
