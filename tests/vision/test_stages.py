@@ -135,16 +135,21 @@ def test_percentiles_match_numpy(values):
     assert _percentiles(v, qs) == pytest.approx(np.percentile(v, qs), abs=1e-9)
 
 
+def random_masks(least: int, most: int, density: tuple[float, float]):
+    """Seeded random 0/1 uint8 masks of `least`..`most` rows and columns."""
+    return st.builds(
+        lambda h, w, d, seed: (np.random.default_rng(seed).random((h, w)) < d).astype(np.uint8),
+        st.integers(least, most),
+        st.integers(least, most),
+        st.floats(*density),
+        st.integers(0, 2**32 - 1),
+    )
+
+
 @settings(max_examples=60, deadline=None)
-@given(
-    st.integers(1, 90),
-    st.integers(1, 90),
-    st.floats(0.05, 0.7),
-    st.integers(0, 2**32 - 1),
-)
-def test_components_match_plain_int32_labelling(h, w, density, seed):
+@given(random_masks(1, 90, (0.05, 0.7)))
+def test_components_match_plain_int32_labelling(mask):
     """uint16 labels (Spaghetti) number the components exactly as BBDT's int32 ones do."""
-    mask = (np.random.default_rng(seed).random((h, w)) < density).astype(np.uint8)
     n, labels, stats, centroids = components(mask)
     m, want, want_stats, want_centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
         mask, 8, cv2.CV_32S, cv2.CCL_BBDT
@@ -179,15 +184,10 @@ def test_hsv_of_any_crop_is_opencvs_hsv_of_the_whole_frame(h, w, top, left, seed
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    st.integers(2, 60),
-    st.integers(2, 60),
-    st.floats(0.1, 0.9),
-    st.integers(0, 2**32 - 1),
-)
-def test_a_components_moments_are_its_binary_moments(h, w, density, seed):
+@given(random_masks(2, 60, (0.1, 0.9)))
+def test_a_components_moments_are_its_binary_moments(mask):
     """A component's 0/1 crop is measured with the moments OpenCV's binaryImage flag gives."""
-    mask = (np.random.default_rng(seed).random((h, w)) < density).astype(np.uint8)
+    h, w = mask.shape
     mask[h // 2, w // 2] = 1
     row = np.array([3, 4, w, h, int(mask.sum())], np.int32)
     blob = measure_component(mask, row, "red", (10, 20), (640, 480)).blob
@@ -198,19 +198,14 @@ def test_a_components_moments_are_its_binary_moments(h, w, density, seed):
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    st.integers(2, 50),
-    st.integers(2, 50),
-    st.floats(0.05, 0.6),
-    st.integers(0, 2**32 - 1),
-)
-def test_a_rim_cuts_pieces_are_its_labelled_components(h, w, density, seed):
+@given(random_masks(2, 50, (0.05, 0.6)))
+def test_a_rim_cuts_pieces_are_its_labelled_components(mask):
     """The rim cut's pieces (one bounded without labelling statistics, several labelled)
     are the components of T pixels or more, as `_pieces` labels them."""
     from floorpilot.vision.blobs import _cut_pieces, _pieces
 
-    mask = (np.random.default_rng(seed).random((h, w)) < density).astype(np.uint8) * 255
-    mask = cv2.dilate(mask, None) if density < 0.3 else mask
+    mask = mask * 255
+    mask = cv2.dilate(mask, None) if mask.mean() < 0.3 * 255 else mask
     t_px = 6
     got = _cut_pieces(mask, 7, 9, t_px)
     want = _pieces(mask, 7, 9, t_px)
