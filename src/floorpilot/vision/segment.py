@@ -144,9 +144,7 @@ def to_hsv(bgr: Image) -> Image:
     h, w = bgr.shape[:2]
     if w >= _VECTOR_ROW_PX or h * w < _VECTOR_ROW_PX:
         return cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
-    row = np.ascontiguousarray(bgr).reshape(1, h * w, 3)
-    hsv: Image = cv2.cvtColor(row, cv2.COLOR_BGR2HSV).reshape(h, w, 3)
-    return hsv
+    return pixels_to_hsv(bgr.reshape(-1, 3)).reshape(h, w, 3)
 
 
 def pixels_to_hsv(bgr: Image) -> Image:
