@@ -23,7 +23,7 @@ def test_detect_json_lines_and_overlays(tmp_path: Path):
     assert result.exit_code == 0, result.output
     lines = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
     assert len(lines) == len(list(GOLDEN.glob("*.jpg")))
-    clean = next(d for d in lines if d["image"] == "clean_full.jpg")
+    clean = next(d for d in lines if d["image"] == str(GOLDEN / "clean_full.jpg"))
     assert clean["schema"] == "floorpilot.detections/1"
     assert clean["target"] is not None
     assert {p["kind"] for p in clean["patterns"]} >= {"home", "path"}
@@ -73,7 +73,7 @@ def test_detect_searches_every_readable_image_and_says_which_were_not(tmp_path: 
     result = runner.invoke(app, args)
     assert result.exit_code == 1
     (line,) = result.stdout.splitlines()  # stdout: the readable image's result alone
-    assert json.loads(line)["image"] == "clean_full.jpg"
+    assert json.loads(line)["image"] == str(good)
     assert json.loads(line)["patterns"]
     said = result.stderr.splitlines()
     assert said == [
@@ -82,6 +82,18 @@ def test_detect_searches_every_readable_image_and_says_which_were_not(tmp_path: 
         f"{empty}: no images (.bmp, .jpeg, .jpg, .png, .tif, .tiff, .webp) in this folder",
     ]
     assert runner.invoke(app, ["detect", str(good), "--json"]).exit_code == 0
+
+
+def test_detect_json_names_each_image_by_its_path(tmp_path: Path):
+    frame = cv2.imread(str(GOLDEN / "clean_full.jpg"))
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        cv2.imwrite(str(tmp_path / folder / "x.png"), frame)
+    args = ["detect", str(tmp_path / "a"), str(tmp_path / "b" / "x.png"), "--json"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    names = [json.loads(line)["image"] for line in result.stdout.splitlines()]
+    assert names == [str(tmp_path / "a" / "x.png"), str(tmp_path / "b" / "x.png")]
 
 
 def _video(path: Path, frames: list[np.ndarray]) -> Path:

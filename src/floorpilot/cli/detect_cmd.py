@@ -221,7 +221,8 @@ def detect_command(
             why = path if isinstance(path, str) else f"{path}: not a readable image"
             err_console.print(why, markup=False, soft_wrap=True)
             continue
-        result = detect(frame, cfg, previous=previous if track else None, image=path.name)
+        # the path as given or found (shots/a.jpg): a/x.jpg and b/x.jpg stay apart
+        result = detect(frame, cfg, previous=previous if track else None, image=str(path))
         unwritten = _emit(
             frame,
             result,
