@@ -19,6 +19,7 @@ from floorpilot.vision.verify import (
     blob_paper_shares,
     complete_triples,
     paper_share,
+    plainly_inked,
     third_circle,
 )
 
@@ -344,6 +345,57 @@ def test_a_pattern_of_near_black_tinted_ink_is_no_hue_pattern():
     grey_ink = detect(tinted, CFG)
     assert [(p.kind, p.colour) for p in grey_ink.patterns] == [(PatternKind.PATH, "black")]
     assert GroupRejection.GREY_INK in {r.reason for r in grey_ink.rejected_groups}
+
+
+def _hsv(bgr: tuple[int, int, int]) -> tuple[int, int, int]:
+    h, s, v = cv2.cvtColor(np.uint8([[bgr]]), cv2.COLOR_BGR2HSV)[0, 0]
+    return int(h), int(s), int(v)
+
+
+@pytest.mark.parametrize(
+    ("ink_bgr", "grain_v", "inked"),
+    [
+        ((40, 35, 205), 0.0, True),  # printed red: S 211
+        ((135, 135, 200), 0.0, True),  # S 83, over 0.8 of the colour's S (90): 72
+        ((150, 150, 200), 0.0, False),  # S 63: a sliver that only just passed the mask
+        ((150, 150, 200), 3.0, True),  # ... judged against 0.65 of 90 in a grainy frame
+        ((160, 160, 200), 3.0, False),  # S 51
+    ],
+)
+def test_a_hue_patterns_large_circle_must_be_about_as_saturated_as_its_ink(
+    ink_bgr, grain_v, inked
+):
+    """The core of a drawn large circle is measured back against the colour's own S."""
+    grey = (130, 130, 130)
+    frame = _path_scene(grey, paper=True)
+    _draw(frame, (1.35, 0.0), 0.10, ink_bgr)
+    rings = (_ring(1.1, 0.0, CircleSize.SMALL), _ring(1.35, 0.0, CircleSize.LARGE))
+    pair = Grouping(PatternKind.PATH, "red", rings, None, 0.9)
+    colour_s = float(CFG.patterns.colours["red"].s_min)
+    assert _hsv(ink_bgr)[0] in (0, 179)  # red hue: only the saturation differs
+    assert plainly_inked(pair, frame, 130.0, colour_s, grain_v) is inked
+    assert plainly_inked(pair, frame, 130.0)  # no colour S given: chroma alone
+
+
+def test_a_pattern_of_pale_ink_that_just_passes_the_mask_is_no_pattern():
+    """A path pattern drawn in pale red (S 63) on its sheet: the frame's threshold (at most
+    `detector.adaptive_s_max`, 50) finds both circles, but their ink is far less saturated
+    than a printed red's, as the slivers that a wood floor's colour bleeds onto a white
+    sheet's edge are. The same pattern in printed red is found."""
+    from floorpilot.vision import detect
+
+    grey = (130, 130, 130)
+    found = detect(_path_scene(grey, paper=True), CFG)
+    assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
+    pale = np.full((480, 640, 3), grey, np.uint8)
+    corners = [(0.95, -0.15), (0.95, 0.15), (1.50, 0.15), (1.50, -0.15)]
+    uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
+    cv2.fillPoly(pale, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
+    for centre, r in (((1.1, 0.0), 0.05), ((1.35, 0.0), 0.10)):
+        _draw(pale, centre, r, (150, 150, 200))
+    result = detect(pale, CFG)
+    assert not [p for p in result.patterns if p.colour == "red"]
+    assert GroupRejection.GREY_INK in {g.reason for g in result.rejected_groups}
 
 
 def test_a_large_circle_cut_by_the_edge_must_fill_its_place_in_view():

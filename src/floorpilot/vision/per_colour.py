@@ -102,7 +102,10 @@ def colour_groupings(
             edge_min_score=config.detector.edge_min_score,
         )
     by_hue = bool(g) and _by_hue(g[0].colour, config)
-    g, unprinted = _printed(g, known, frame, thr, camera, config.detector.paper_min, by_hue)
+    colour_s = float(config.patterns.colours[g[0].colour].s_min) if g else 0.0
+    g, unprinted = _printed(
+        g, known, frame, thr, camera, config.detector.paper_min, by_hue, colour_s
+    )
     g, unfilled = _cut_filled(g, known, camera, config.patterns.large_diameter_m / 2, frame)
     rg += unfilled
     rg += unprinted
@@ -444,14 +447,16 @@ def _printed(
     camera: CameraModel,
     paper_min: float,
     by_hue: bool = False,
+    colour_s: float = 0.0,
 ) -> tuple[list[Grouping], list[RejectedGroup]]:
     """The groupings with paper round a circle (`verify.paper_share` ≥ `paper_min`), and the
     others rejected as `no_paper`; of a colour segmented `by_hue`, in a frame not grainy,
-    also those whose large circle shows hardly any of its colour (`verify.plainly_inked`),
-    as `grey_ink` (in a grainy frame chroma noise and casts blur the measure: a true far
-    green circle at 7 lx measured 0.07 of the median). Paths the previous frame had
-    (`known`) passed already; no paper is judged with paper_min 0 or a frame whose median
-    brightness is not measured (`verify.on_paper`)."""
+    also those whose large circle shows hardly any of its colour, in chroma or against the
+    colour's own S, `colour_s` (`verify.plainly_inked`), as `grey_ink` (in a grainy frame
+    chroma noise and casts blur the measure: a true far green circle at 7 lx measured 0.07
+    of the median). Paths the previous frame had (`known`) passed already; no paper is
+    judged with paper_min 0 or a frame whose median brightness is not measured
+    (`verify.on_paper`)."""
     kept, dropped = [], []
     judge_ink = by_hue and not thr.noisy
     for g in groupings:
@@ -460,7 +465,7 @@ def _printed(
             pass
         elif not on_paper(g, frame, camera, thr.median_v, paper_min):
             reason = GroupRejection.NO_PAPER
-        elif judge_ink and not plainly_inked(g, frame, thr.median_v):
+        elif judge_ink and not plainly_inked(g, frame, thr.median_v, colour_s, thr.noise_v):
             reason = GroupRejection.GREY_INK
         if reason is None:
             kept.append(g)

@@ -336,24 +336,51 @@ def on_paper(
 
 
 _INK_CHROMA = 0.15  # a hue ink's large circle: core chroma at least this share of the median V
+_INK_S = 0.8  # ... and core saturation at least this share of the colour's own S (`s_min`),
+_INK_S_GRAINY = 0.65  # ... or this share in a frame of `_CLEAN_GRAIN_V` or more grain
+_CLEAN_GRAIN_V = 2.0  # `segment.image_noise` under this: a well-lit exposure (about 1)
 
 
-def plainly_inked(g: Grouping, frame: Image, median_v: float) -> bool:
+def plainly_inked(
+    g: Grouping, frame: Image, median_v: float, colour_s: float = 0.0, grain_v: float = 0.0
+) -> bool:
     """Whether a grouping of a hue colour shows its colour plainly in a large circle: the
-    chroma (max − min of B, G, R) of the circle's core (`mixture.core_bgr`) at least
-    `_INK_CHROMA` of the frame's median brightness. A near-black floor square next to a
-    coloured mat, tinted by JPEG's shared chroma, reads saturated (S = chroma / V, and V is
-    small) and passes the hue mask; its chroma is a tenth of the median. In good light
-    (frames not `segment.is_noisy`), in three seeded accuracy sets, the large circles of
-    3,557 counted true detections measured 0.25 and more and those of far (5 m) green
-    patterns the benchmark does not count 0.17 and more; three phantom paths on checker
-    floors measured 0.10–0.15 (two more, 0.19, are not told apart by this). True when no
-    large circle's core is in view."""
+    circle's core (`mixture.core_bgr`) of chroma (max − min of B, G, R) at least
+    `_INK_CHROMA` of the frame's median brightness, and of saturation at least `_INK_S` of
+    `colour_s`, the colour's configured S (the paper's S_colour for its ink; 0: not judged),
+    or `_INK_S_GRAINY` of it in a frame of `grain_v` `_CLEAN_GRAIN_V` or more.
+
+    Chroma: a near-black floor square next to a coloured mat, tinted by JPEG's shared
+    chroma, reads saturated (S = chroma / V, and V is small) and passes the hue mask; its
+    chroma is a tenth of the median. In good light (frames not `segment.is_noisy`), in
+    three seeded accuracy sets, the large circles of 3,557 counted true detections measured
+    0.25 and more and those of far (5 m) green patterns the benchmark does not count 0.17
+    and more; three phantom paths on checker floors measured 0.10–0.15.
+
+    Saturation: the frame's threshold lies well under an ink's own S (at most
+    `detector.adaptive_s_max`, 50, so that a far circle's rim blurred into its paper is
+    found), and so do slivers that only just pass it: a wood floor's colour that JPEG's
+    shared chroma bleeds onto the edge of a white sheet beside it, a red cable's pieces
+    on a checker floor. In ten seeded accuracy sets in full to medium light, true
+    detections 3–9 m away had large-circle cores of S 85 and more (99.9 %; 103 at the
+    1st percentile, nearer ones 164); 11 of the 43 false ones as far, such slivers,
+    50–70. Dim light desaturates a far thin circle's core: true green ones at 3.7–4.2 m
+    measured 62–71 in frames of grain 2–4.
+
+    True when no large circle's core is in view."""
     if median_v <= 0 or median_v >= 255:
         return True
     cores = [core_bgr(frame, r.blob) for r in g.rings if r.size is CircleSize.LARGE]
-    chromas = [float(c.max() - c.min()) for c in cores if c is not None]
-    return not chromas or max(chromas) >= _INK_CHROMA * median_v
+    seen = [c for c in cores if c is not None]
+    if not seen:
+        return True
+    least_s = (_INK_S if grain_v < _CLEAN_GRAIN_V else _INK_S_GRAINY) * colour_s
+    for core in seen:
+        pixel = np.clip(np.round(core), 0, 255).astype(np.uint8).reshape(1, 1, 3)
+        saturation = int(cv2.cvtColor(pixel, cv2.COLOR_BGR2HSV)[0, 0, 1])
+        if float(core.max() - core.min()) >= _INK_CHROMA * median_v and saturation >= least_s:
+            return True
+    return False
 
 
 _CUT_FILL = 0.25  # a cut large circle's blob fills at least this share of its visible part
