@@ -172,28 +172,33 @@ def _wood(
     rng: np.random.Generator, n: int, period_m: float, speck: NDArray[np.float32]
 ) -> NDArray[np.float32]:
     plank_w = 0.2
-    rows = round(period_m / plank_w)
-    px_per_row = n // rows
+    rows = max(1, round(period_m / plank_w))
+    # each row of planks from edges[r] to edges[r + 1]: together every texel row (n need
+    # not be a multiple of the row count)
+    edges = [r * n // rows for r in range(rows + 1)]
     img = np.empty((n, n, 3), np.float32)
     grain_noise = _noise(rng, n, 160, cells_x=6)
     y = np.arange(n, dtype=np.float32)
     for r in range(rows):
-        band = slice(r * px_per_row, (r + 1) * px_per_row)
+        band = slice(edges[r], edges[r + 1])
         cuts = np.sort(rng.uniform(0, n, size=int(rng.integers(2, 5)))).astype(int)
         starts = np.concatenate([[0], cuts])
         ends = np.concatenate([cuts, [n]])
+        joints = []
         for k, (a, b) in enumerate(zip(starts, ends, strict=True)):
             tone = rng.uniform(0.8, 1.15)
             base = _bgr((150 * tone, 102 * tone, 62 * tone))
             freq = rng.uniform(0.08, 0.2)
             phase = rng.uniform(0, math.tau)
-            rows_px = y[band] - r * px_per_row
+            rows_px = y[band] - edges[r]
             grain = np.sin(freq * rows_px[:, None] + phase + 2.5 * grain_noise[band, a:b])
             seg = base[None, None, :] * (1 + 0.10 * grain[..., None])
             img[band, a:b] = seg
             if k > 0 or a > 0:
-                img[band, max(a - 1, 0) : a + 1] *= 0.55  # plank end joint
-        img[r * px_per_row : r * px_per_row + 2] *= 0.5  # joint between rows
+                joints.append(a)
+        for a in joints:  # once the row is filled (two cuts may fall on one texel)
+            img[band, max(a - 1, 0) : a + 1] *= 0.55  # plank end joint
+        img[edges[r] : edges[r] + 2] *= 0.5  # joint between rows
     img *= (1 + 0.03 * speck)[..., None]
     return img
 
