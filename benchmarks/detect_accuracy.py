@@ -677,13 +677,23 @@ def merged(runs: list[Cells]) -> Cells:
     return out
 
 
+# Seeds whose frames changes to the detector were studied or judged on (their misses and
+# false detections looked at, thresholds chosen on them): they measure how well it fits what
+# it was tuned to. Every other seed is held out; add a seed here once a change is judged on it.
+STUDIED_SEEDS = frozenset({2024, 7, 11, 13, 17, 19, 23, 29, 31, 37})
+
+
 def seeds_table(per_seed: dict[int, Cells], lights: list[str]) -> tuple[list[str], list[list[str]]]:
-    """Header and rows: each goal measured on each seed's frames and on all of them pooled,
+    """Header and rows: each goal measured on each seed's frames and on all of them pooled
+    (and on the held-out ones pooled, where some are studied and some not: `STUDIED_SEEDS`),
     a missed one marked."""
+    held_out = [c for s, c in per_seed.items() if s not in STUDIED_SEEDS]
+    pools = [merged(list(per_seed.values()))]
     columns = [*(str(s) for s in per_seed), "pooled"]
-    figures = [
-        goal_figures(c, lights) for c in [*per_seed.values(), merged(list(per_seed.values()))]
-    ]
+    if held_out and len(held_out) < len(per_seed):
+        pools.append(merged(held_out))
+        columns.append("held out, pooled")
+    figures = [goal_figures(c, lights) for c in [*per_seed.values(), *pools]]
     rows = []
     for k, g in enumerate(figures[0]):
         cells = []
@@ -692,6 +702,16 @@ def seeds_table(per_seed: dict[int, Cells], lights: list[str]) -> tuple[list[str
             cells.append(text if fig[k].met else f"**{text}**")
         rows.append([g.name, *cells])
     return ["goal", *columns], rows
+
+
+def _seed_list(seeds: list[int]) -> str:
+    """'seed 7', 'seeds 7 and 11', 'seeds 7, 11 and 13' (empty for none)."""
+    if not seeds:
+        return ""
+    names = [str(s) for s in seeds]
+    if len(names) == 1:
+        return f"seed {names[0]}"
+    return f"seeds {', '.join(names[:-1])} and {names[-1]}"
 
 
 def seeds_markdown(
@@ -704,7 +724,23 @@ def seeds_markdown(
 ) -> str:
     """The docs section of `--seeds`: the goals by seed and pooled (`seeds_table`)."""
     head, rows = seeds_table(per_seed, lights)
-    missed = sum(r[-1].startswith("**") for r in rows)  # in the pooled column
+    pooled = head.index("pooled")
+    missed = sum(r[pooled].startswith("**") for r in rows)
+    studied = sorted(s for s in per_seed if s in STUDIED_SEEDS)
+    held = sorted(s for s in per_seed if s not in STUDIED_SEEDS)
+    if "held out, pooled" in head:
+        missed_held = sum(r[-1].startswith("**") for r in rows)
+        held_text = f"; held out, {missed_held}"
+    else:
+        held_text = ""
+    others = [s for s in studied if s != 2024]
+    sources = (
+        "Seed 2024's frames (the table above) are those the detector is tuned on; "
+        f"{_seed_list(others) or 'no other seed'} {'were' if len(others) > 1 else 'was'} "
+        "studied while changing it (misses and false detections looked at, thresholds judged "
+        f"on them); {_seed_list(held) or 'none'} {'are' if len(held) > 1 else 'is'} held out "
+        "(no change judged on them)."
+    )
     lines = [
         "## Accuracy on other seeds",
         "",
@@ -714,10 +750,8 @@ def seeds_markdown(
         "",
         "The goals of floorpilot mode measured on the scenes of several seeds "
         f"({per_cell} frames per cell each, 640×480, made as for the table above; paper mode "
-        "not run), and on all of them pooled. Seed 2024's frames (the table above) are those "
-        "the detector is tuned on, and seeds 7 and 11 those its changes are checked on; any "
-        f"other seed's are held out. A goal missed is in bold: pooled, {missed} of {len(rows)} "
-        "goals are missed.",
+        f"not run), and on all of them pooled. {sources} A goal missed is in bold: pooled, "
+        f"{missed} of {len(rows)} goals are missed{held_text}.",
         "",
         f"Machine: {machine_line()}; {version}. Run time {wall_s:.0f} s.",
         "",

@@ -52,6 +52,20 @@ def test_goals_by_seed_pool_the_counts_and_mark_what_is_missed(accuracy):
     assert "| recall, full: ≥ 99 % | 100.00 | **96.00** | **98.00** |" in text
 
 
+def test_held_out_seeds_are_pooled_apart_from_studied_ones(accuracy):
+    lights = list(accuracy.RECALL_GOALS)
+    studied, held = sorted(accuracy.STUDIED_SEEDS)[0], 1 + max(accuracy.STUDIED_SEEDS)
+    per_seed = {studied: _cells(accuracy, 100, 100), held: _cells(accuracy, 96, 100)}
+    head, rows = accuracy.seeds_table(per_seed, lights)
+    assert head == ["goal", str(studied), str(held), "pooled", "held out, pooled"]
+    by_goal = {r[0]: r[1:] for r in rows}
+    assert by_goal["recall, full: ≥ 99 %"] == ["100.00", "**96.00**", "**98.00**", "**96.00**"]
+    args = ["--seeds", f"{studied},{held}"]
+    text = accuracy.seeds_markdown(per_seed, lights, 1, args, 1.0, "detector")
+    assert f"seed {held} is held out" in text
+    assert "pooled, 3 of 11 goals are missed; held out, 4." in text  # and dim recall, 96
+
+
 def test_the_script_scores_each_seed(tmp_path: Path):
     run = subprocess.run(
         [sys.executable, str(BENCHMARKS / "detect_accuracy.py"), "--frames", "1", "--seeds", "5,6"],

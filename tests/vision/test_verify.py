@@ -362,9 +362,7 @@ def _hsv(bgr: tuple[int, int, int]) -> tuple[int, int, int]:
         ((160, 160, 200), 3.0, False),  # S 51
     ],
 )
-def test_a_hue_patterns_large_circle_must_be_about_as_saturated_as_its_ink(
-    ink_bgr, grain_v, inked
-):
+def test_a_hue_patterns_large_circle_must_be_about_as_saturated_as_its_ink(ink_bgr, grain_v, inked):
     """The core of a drawn large circle is measured back against the colour's own S."""
     grey = (130, 130, 130)
     frame = _path_scene(grey, paper=True)
