@@ -677,9 +677,10 @@ def merged(runs: list[Cells]) -> Cells:
     return out
 
 
-# Seeds whose frames changes to the detector were studied or judged on (their misses and
-# false detections looked at, thresholds chosen on them): they measure how well it fits what
-# it was tuned to. Every other seed is held out; add a seed here once a change is judged on it.
+# Seeds whose frames the detector's changes were studied or tuned on (their misses and false
+# detections looked at, thresholds chosen on them): they measure how well it fits what it was
+# tuned to. Every other seed is held out: a change chosen may be checked on it, never tuned
+# on it; add a seed here once its misses or false detections are studied.
 STUDIED_SEEDS = frozenset({2024, 7, 11, 13, 17, 19, 23, 29, 31, 37})
 
 
@@ -737,9 +738,9 @@ def seeds_markdown(
     sources = (
         "Seed 2024's frames (the table above) are those the detector is tuned on; "
         f"{_seed_list(others) or 'no other seed'} {'were' if len(others) > 1 else 'was'} "
-        "studied while changing it (misses and false detections looked at, thresholds judged "
+        "studied while changing it (misses and false detections looked at, thresholds chosen "
         f"on them); {_seed_list(held) or 'none'} {'are' if len(held) > 1 else 'is'} held out "
-        "(no change judged on them)."
+        "(a change chosen is checked on them, never tuned on them)."
     )
     lines = [
         "## Accuracy on other seeds",
