@@ -132,14 +132,14 @@ def test_a_completion_with_a_circle_the_border_cuts_must_reach_the_edge_minimum(
     assert home.kind is PatternKind.HOME
 
 
-def _path_scene(background_bgr, paper: bool) -> np.ndarray:
+def _path_scene(background_bgr, paper: bool, ink_bgr=RED) -> np.ndarray:
     frame = np.full((480, 640, 3), background_bgr, np.uint8)
     if paper:  # an A3 sheet under the pattern
         corners = [(0.95, -0.15), (0.95, 0.15), (1.50, 0.15), (1.50, -0.15)]
         uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
         cv2.fillPoly(frame, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
-    _draw(frame, (1.1, 0.0), 0.05, RED)
-    _draw(frame, (1.35, 0.0), 0.10, RED)
+    _draw(frame, (1.1, 0.0), 0.05, ink_bgr)
+    _draw(frame, (1.35, 0.0), 0.10, ink_bgr)
     return frame
 
 
@@ -336,13 +336,7 @@ def test_a_pattern_of_near_black_tinted_ink_is_no_hue_pattern():
     frame = _path_scene(grey, paper=True)
     found = detect(frame, CFG)
     assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
-    tinted = np.full((480, 640, 3), grey, np.uint8)
-    corners = [(0.95, -0.15), (0.95, 0.15), (1.50, 0.15), (1.50, -0.15)]
-    uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
-    cv2.fillPoly(tinted, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
-    for centre, r in (((1.1, 0.0), 0.05), ((1.35, 0.0), 0.10)):
-        _draw(tinted, centre, r, (28, 28, 42))
-    grey_ink = detect(tinted, CFG)
+    grey_ink = detect(_path_scene(grey, paper=True, ink_bgr=(28, 28, 42)), CFG)
     assert [(p.kind, p.colour) for p in grey_ink.patterns] == [(PatternKind.PATH, "black")]
     assert GroupRejection.GREY_INK in {r.reason for r in grey_ink.rejected_groups}
 
@@ -385,13 +379,7 @@ def test_a_pattern_of_pale_ink_that_just_passes_the_mask_is_no_pattern():
     grey = (130, 130, 130)
     found = detect(_path_scene(grey, paper=True), CFG)
     assert [(p.kind, p.colour) for p in found.patterns] == [(PatternKind.PATH, "red")]
-    pale = np.full((480, 640, 3), grey, np.uint8)
-    corners = [(0.95, -0.15), (0.95, 0.15), (1.50, 0.15), (1.50, -0.15)]
-    uv = CAMERA.ground_to_pixel(np.array(corners)).uv_px
-    cv2.fillPoly(pale, [np.round(uv).astype(np.int32)], (235, 238, 240), cv2.LINE_AA)
-    for centre, r in (((1.1, 0.0), 0.05), ((1.35, 0.0), 0.10)):
-        _draw(pale, centre, r, (150, 150, 200))
-    result = detect(pale, CFG)
+    result = detect(_path_scene(grey, paper=True, ink_bgr=(150, 150, 200)), CFG)
     assert not [p for p in result.patterns if p.colour == "red"]
     assert GroupRejection.GREY_INK in {g.reason for g in result.rejected_groups}
 
