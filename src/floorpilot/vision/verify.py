@@ -348,14 +348,15 @@ def plainly_inked(
     circle's core (`mixture.core_bgr`) of chroma (max − min of B, G, R) at least
     `_INK_CHROMA` of the frame's median brightness, and of saturation at least `_INK_S` of
     `colour_s`, the colour's configured S (the paper's S_colour for its ink; 0: not judged),
-    or `_INK_S_GRAINY` of it in a frame of `grain_v` `_CLEAN_GRAIN_V` or more.
+    or `_INK_S_GRAINY` of it in a frame whose grain (`grain_v`) is `_CLEAN_GRAIN_V` or more.
 
     Chroma: a near-black floor square next to a coloured mat, tinted by JPEG's shared
     chroma, reads saturated (S = chroma / V, and V is small) and passes the hue mask; its
     chroma is a tenth of the median. In good light (frames not `segment.is_noisy`), in
     three seeded accuracy sets, the large circles of 3,557 counted true detections measured
     0.25 and more and those of far (5 m) green patterns the benchmark does not count 0.17
-    and more; three phantom paths on checker floors measured 0.10–0.15.
+    and more; three phantom paths on checker floors measured 0.10–0.15 (two more, 0.19, are
+    not told apart by this).
 
     Saturation: the frame's threshold lies well under an ink's own S (at most
     `detector.adaptive_s_max`, 50, so that a far circle's rim blurred into its paper is
@@ -363,9 +364,9 @@ def plainly_inked(
     shared chroma bleeds onto the edge of a white sheet beside it, a red cable's pieces
     on a checker floor. In ten seeded accuracy sets in full to medium light, true
     detections 3–9 m away had large-circle cores of S 85 and more (99.9 %; 103 at the
-    1st percentile, nearer ones 164); 11 of the 43 false ones as far, such slivers,
-    50–70. Dim light desaturates a far thin circle's core: true green ones at 3.7–4.2 m
-    measured 62–71 in frames of grain 2–4.
+    1st percentile, nearer ones 164); of the 43 false ones as far away, the 11 such
+    slivers measured 50–70. Dim light desaturates a far thin circle's core: true green ones
+    at 3.7–4.2 m measured 62–71 in frames of grain 2–4.
 
     True when no large circle's core is in view."""
     if median_v <= 0 or median_v >= 255:
