@@ -249,12 +249,18 @@ _PAPER_UNIT = np.tile(np.column_stack([np.cos(_PAPER_T), np.sin(_PAPER_T)]), (3,
 _PAPER_UNIT.setflags(write=False)
 
 
+def _colours_hsv(bgr: Sequence[NDArray[np.float32]] | NDArray[np.float32]) -> NDArray[np.uint8]:
+    """HSV (N, 3) of measured colours (N BGR triples, e.g. medians), each rounded to the
+    nearest 8-bit colour first."""
+    pixels = np.clip(np.round(np.asarray(bgr, np.float32).reshape(-1, 3)), 0, 255)
+    return np.asarray(pixels_to_hsv(pixels.astype(np.uint8)), np.uint8)
+
+
 def looks_like_paper(bgr: NDArray[np.float32], median_v: float) -> bool:
     """Whether a colour (BGR) is the paper's as `ring_paper_shares` judges its samples: pale
     (S ≤ 45) and at least as bright as the frame's median (any brightness when the median
     is not measured, 255)."""
-    pixel = np.clip(np.round(np.asarray(bgr, np.float32)), 0, 255).astype(np.uint8)
-    _, s, v = (int(x) for x in cv2.cvtColor(pixel.reshape(1, 1, 3), cv2.COLOR_BGR2HSV)[0, 0])
+    _, s, v = (int(x) for x in _colours_hsv(bgr)[0])
     return s <= _PAPER_S_MAX and (median_v >= 255 or v >= median_v)
 
 
@@ -376,12 +382,11 @@ def plainly_inked(
     if not seen:
         return True
     least_s = (_INK_S if grain_v < _CLEAN_GRAIN_V else _INK_S_GRAINY) * colour_s
-    for core in seen:
-        pixel = np.clip(np.round(core), 0, 255).astype(np.uint8).reshape(1, 1, 3)
-        saturation = int(cv2.cvtColor(pixel, cv2.COLOR_BGR2HSV)[0, 0, 1])
-        if float(core.max() - core.min()) >= _INK_CHROMA * median_v and saturation >= least_s:
-            return True
-    return False
+    saturations = _colours_hsv(seen)[:, 1].tolist()
+    return any(
+        float(core.max() - core.min()) >= _INK_CHROMA * median_v and s >= least_s
+        for core, s in zip(seen, saturations, strict=True)
+    )
 
 
 _CUT_FILL = 0.25  # a cut large circle's blob fills at least this share of its visible part
